@@ -1,0 +1,69 @@
+# npfield_ros1: `make demo` and `make test` are all a new user needs; both run `make setup`.
+SHELL := /bin/bash
+ROOT := $(abspath .)
+VENV := $(ROOT)/.venv
+PY := $(VENV)/bin/python
+WS := $(ROOT)/.ws
+# Debian's ROS 1 (built for /usr/bin/python3) and what catkin needs to build this package.
+APT_PACKAGES := python3-venv python3-rospy python3-rostest python3-rosbag python3-roslaunch \
+  python3-rosmaster python3-rosgraph python3-rostopic python3-rosnode python3-rosparam \
+  python3-rosservice catkin librostest-dev ros-message-generation ros-message-runtime \
+  ros-std-msgs ros-geometry-msgs ros-nav-msgs ros-sensor-msgs ros-visualization-msgs \
+  python3-std-msgs python3-geometry-msgs python3-nav-msgs python3-sensor-msgs \
+  python3-visualization-msgs python3-tf2-ros python3-tf2-msgs python3-rosgraph-msgs \
+  python3-genpy python3-genmsg python3-catkin-pkg python3-rospkg rosbash ros-tf2-msgs \
+  ros-rosgraph-msgs libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libsensor-msgs-dev \
+  libvisualization-msgs-dev liboctomap-dev cmake g++ make
+# Run everything with the venv first on PATH so that nodes' `#!/usr/bin/env python3` is the venv's.
+RUN := source $(WS)/devel/setup.bash && export PATH=$(VENV)/bin:$$PATH ROS_HOME=$(ROOT)/.ws/ros_home &&
+DEMO_DIR := $(ROOT)/out/demo_dataset
+
+.PHONY: setup apt venv ws demo test test-unit test-ros bench clean
+
+setup: apt venv ws
+
+apt:
+	@missing=$$(for p in $(APT_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages: $$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+	fi
+
+$(VENV)/.stamp: requirements.txt setup.py
+	test -x $(PY) || /usr/bin/python3 -m venv --system-site-packages $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check -r requirements.txt
+	$(PY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $@
+
+venv: $(VENV)/.stamp
+
+$(WS)/.built: CMakeLists.txt package.xml setup.py $(VENV)/.stamp
+	mkdir -p $(WS)/src
+	ln -sfn $(ROOT) $(WS)/src/npfield_ros1
+	cd $(WS) && catkin_make -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_ENABLE_TESTING=ON > $(WS)/catkin_make.log 2>&1 \
+	  || { tail -40 $(WS)/catkin_make.log; exit 1; }
+	touch $@
+
+ws: $(WS)/.built
+
+demo: setup
+	$(RUN) npfield dataset generate --submaps 20 --out $(DEMO_DIR) --overwrite
+	$(RUN) npfield dataset show --data $(DEMO_DIR) --submap 0 --out $(ROOT)/out/demo_dataset.png
+	@echo "demo: dataset in $(DEMO_DIR), picture in out/demo_dataset.png"
+
+test: setup test-unit test-ros
+
+test-unit:
+	$(RUN) python -m pytest -q test/unit
+
+test-ros:
+	@set -e; for t in test/rostest/*.test; do \
+	  echo "rostest $$t"; \
+	  bash -c '$(RUN) rostest --text npfield_ros1 '"$$(basename $$t)"; \
+	done
+
+bench: setup
+	$(RUN) python benchmarks/bench_dataset.py
+
+clean:
+	rm -rf $(WS) out

@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>npfield_ros1</name>
+  <version>0.1.0</version>
+  <description>
+    Dynamic Neural Potential Field local planning for Clearpath Husky robots: reference
+    potentials and their dataset, neural potential models, an MPC that uses them as a
+    differentiable cost, move_base-style planner plugins, and ROS 1 nodes around them.
+  </description>
+  <maintainer email="npfield@example.org">npfield_ros1 maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>rospy</build_depend>
+  <build_depend>std_msgs</build_depend>
+  <build_depend>nav_msgs</build_depend>
+  <build_depend>geometry_msgs</build_depend>
+  <build_depend>sensor_msgs</build_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <test_depend>rostest</test_depend>
+</package>

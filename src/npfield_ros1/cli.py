@@ -1,0 +1,124 @@
+"""The ``npfield`` command line: ``npfield dataset generate|export|show|verify``."""
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from npfield_ros1.config import ConfigError
+from npfield_ros1.dataset.errors import DatasetError
+from npfield_ros1.geometry import GeometryError
+from npfield_ros1.maps import MapError
+from npfield_ros1.potential import PotentialError
+
+USER_ERRORS = (ConfigError, DatasetError, GeometryError, MapError, PotentialError)
+DEFAULT_DATASET_CONFIG = Path(__file__).resolve().parents[2] / "config" / "dataset.yaml"
+
+
+def _map_sources(paths):
+    """``PATH`` or ``PATH:RES`` (images need their m/pixel) into source entries."""
+    from npfield_ros1.dataset.config import MapSourceConfig
+
+    out = []
+    for p in paths:
+        res = None
+        head, sep, tail = p.rpartition(":")
+        if sep and head:
+            try:
+                res = float(tail)
+                p = head
+            except ValueError:
+                pass
+        out.append(MapSourceConfig(kind="file", path=str(Path(p).resolve()), resolution=res))
+    return out
+
+
+def cmd_generate(args) -> int:
+    from npfield_ros1.dataset import DatasetConfig, generate
+
+    cfg = DatasetConfig.from_yaml(args.config, num_submaps=args.submaps, seed=args.seed, workers=args.workers)
+    if args.maps:
+        cfg.sources = _map_sources(args.maps)
+    stats = generate(cfg, args.out, overwrite=args.overwrite, progress=not args.quiet)
+    print(json.dumps(stats))
+    return 0
+
+
+def cmd_export(args) -> int:
+    from npfield_ros1.dataset.export import export
+
+    n = export(args.data, args.out, split=args.split, limit=args.limit, fmt=args.format)
+    print("wrote %d rows to %s" % (n, args.out))
+    return 0
+
+
+def cmd_show(args) -> int:
+    from npfield_ros1.dataset.show import show
+
+    print(show(args.data, args.out, submap=args.submap, footprint=args.footprint, direction=args.direction))
+    return 0
+
+
+def cmd_verify(args) -> int:
+    from npfield_ros1.dataset import PotentialDataset
+
+    ds = PotentialDataset(args.data)
+    ds.verify()
+    print("%s: %d sub-maps, %d labels, checksums OK" % (args.data, len(ds), ds.manifest["counts"]["labels"]))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="npfield", description="Dynamic Neural Potential Field tools")
+    sub = p.add_subparsers(dest="command", required=True)
+    ds = sub.add_parser("dataset", help="reference-potential dataset").add_subparsers(dest="action", required=True)
+
+    g = ds.add_parser("generate", help="generate a dataset")
+    g.add_argument("--config", default=str(DEFAULT_DATASET_CONFIG), help="dataset recipe YAML")
+    g.add_argument("--out", required=True, help="output directory (created atomically)")
+    g.add_argument("--submaps", type=int, help="number of sub-maps (overrides the config)")
+    g.add_argument("--seed", type=int, help="random seed (overrides the config)")
+    g.add_argument("--maps", nargs="+", metavar="PATH[:RES]", help="map files replacing the config's sources")
+    g.add_argument("--workers", type=int, help="worker processes (0 = one per core)")
+    g.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
+    g.add_argument("--quiet", action="store_true", help="no progress bar")
+    g.set_defaults(func=cmd_generate)
+
+    e = ds.add_parser("export", help="export labels to a flat CSV or .npy table")
+    e.add_argument("--data", required=True)
+    e.add_argument("--out", required=True, help="FILE.csv or FILE.npy")
+    e.add_argument("--split", default="test", help="train, val, test or all")
+    e.add_argument("--limit", type=int, default=0, help="at most this many sub-maps (0 = all)")
+    e.add_argument("--format", default="", choices=["", "csv", "npy"])
+    e.set_defaults(func=cmd_export)
+
+    s = ds.add_parser("show", help="render one sub-map to a PNG")
+    s.add_argument("--data", required=True)
+    s.add_argument("--out", required=True)
+    s.add_argument("--submap", type=int, default=0)
+    s.add_argument("--footprint", type=int, default=0)
+    s.add_argument("--direction", type=int, default=0)
+    s.set_defaults(func=cmd_show)
+
+    v = ds.add_parser("verify", help="check a dataset's files against its manifest")
+    v.add_argument("--data", required=True)
+    v.set_defaults(func=cmd_verify)
+    return p
+
+
+def main(argv=None) -> int:
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except USER_ERRORS as exc:
+        print("npfield: error: %s" % exc, file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("npfield: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""On-disk layout of a dataset directory and its reader.
+
+Layout (``S`` = submap_size, ``F`` footprints, ``P`` headings per cell, ``D`` directions,
+``H`` horizon, ``V = 1 + D*H`` variants: 0 static, then ``1 + d*H + (k-1)``)::
+
+    manifest.json                    config, seed, counts, splits, shard list with sha256
+    shard_XXX_submaps.npy   int8    (n, S, S)            static sub-map, values 0..100/-1
+    shard_XXX_frames.npy    int8    (n, D, H+1, S, S)    obstacle drawn at step k (k=0: model input)
+    shard_XXX_obstacles.npy float32 (n, D, H+1, 3)       obstacle (x, y, heading) [m, rad], sub-map frame
+    shard_XXX_theta.npy     float32 (n, S*S, P)          query headings [rad] at cell centres
+    shard_XXX_labels.npy    uint16  (n, V, F, S*S, P)    round(J * 65535)
+    shard_XXX_windows.npy   int32   (n, 3)               source index, row, col of the window
+    stress_{frames,obstacles,labels}.npy                 same for reversed directions (V = D*H),
+                                                         for the sub-maps in manifest["stress_ids"]
+
+Query positions are the cell centres ``x = (c + 0.5) * res``, ``y = (r + 0.5) * res`` of cell
+index ``i = r * S + c`` in the sub-map frame (origin at the window's lower-left corner).
+"""
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+
+from npfield_ros1.dataset.errors import DatasetError
+from npfield_ros1.dataset.labels import dequantise
+
+FORMAT_VERSION = 1
+SHARD_ARRAYS = ("submaps", "frames", "obstacles", "theta", "labels", "windows")
+STRESS_ARRAYS = ("frames", "obstacles", "labels")
+
+
+def shard_file(j: int, name: str) -> str:
+    return "shard_%03d_%s.npy" % (j, name)
+
+
+def stress_file(name: str) -> str:
+    return "stress_%s.npy" % name
+
+
+def sha256_file(path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 24), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class PotentialDataset:
+    """Read-only, memory-mapped view of a generated dataset directory."""
+
+    def __init__(self, root):
+        self.root = Path(root)
+        mpath = self.root / "manifest.json"
+        if not mpath.is_file():
+            raise DatasetError("%s: no manifest.json (not a dataset, or an interrupted generation)" % self.root)
+        try:
+            self.manifest = json.loads(mpath.read_text())
+        except json.JSONDecodeError as exc:
+            raise DatasetError("%s: manifest is not valid JSON (%s)" % (mpath, exc)) from None
+        if self.manifest.get("format_version") != FORMAT_VERSION:
+            raise DatasetError("%s: unsupported format_version %r" % (mpath, self.manifest.get("format_version")))
+        self.config = self.manifest["config"]
+        self.resolution = float(self.config["resolution"])
+        self.size = int(self.config["submap_size"])
+        self.footprints = self.manifest["footprints"]  # {name: polygon}
+        self._shards = self.manifest["shards"]
+        self._starts = np.cumsum([0] + [s["count"] for s in self._shards])
+        self._cache = {}
+        self.stress_ids = list(self.manifest.get("stress_ids", []))
+        self._stress_row = {sid: i for i, sid in enumerate(self.stress_ids)}
+
+    def __len__(self) -> int:
+        return int(self._starts[-1])
+
+    def _array(self, fname: str) -> np.ndarray:
+        if fname not in self._cache:
+            path = self.root / fname
+            if not path.is_file():
+                raise DatasetError("%s: missing dataset file" % path)
+            self._cache[fname] = np.load(path, mmap_mode="r")
+        return self._cache[fname]
+
+    def _locate(self, i: int):
+        if not 0 <= i < len(self):
+            raise DatasetError("sub-map index %d out of range [0, %d)" % (i, len(self)))
+        j = int(np.searchsorted(self._starts, i, side="right") - 1)
+        return j, i - int(self._starts[j])
+
+    def get(self, name: str, i: int) -> np.ndarray:
+        """Raw array ``name`` (one of SHARD_ARRAYS) for sub-map ``i``."""
+        j, k = self._locate(i)
+        return self._array(shard_file(j, name))[k]
+
+    def labels(self, i: int) -> np.ndarray:
+        """(V, F, S*S, P) float32 potentials of sub-map ``i``."""
+        return dequantise(self.get("labels", i))
+
+    def stress(self, name: str, i: int) -> np.ndarray:
+        """Direction-reversal arrays of test sub-map ``i`` (labels dequantised)."""
+        if i not in self._stress_row:
+            raise DatasetError("sub-map %d is not in the direction-reversal stress set" % i)
+        a = self._array(stress_file(name))[self._stress_row[i]]
+        return dequantise(a) if name == "labels" else a
+
+    def split(self, name: str):
+        if name == "stress":
+            return list(self.stress_ids)
+        if name not in self.manifest["splits"]:
+            raise DatasetError("unknown split %r (known: %s, stress)" % (name, ", ".join(self.manifest["splits"])))
+        return list(self.manifest["splits"][name])
+
+    def cell_centres(self) -> np.ndarray:
+        """(S*S, 2) query (x, y) [m] in the sub-map frame, in label order."""
+        idx = np.arange(self.size * self.size)
+        return np.stack([(idx % self.size + 0.5) * self.resolution, (idx // self.size + 0.5) * self.resolution], 1)
+
+    def verify(self) -> None:
+        """Check every file against the manifest's sha256; raise DatasetError on mismatch."""
+        for entry in self._shards + [self.manifest.get("stress", {"files": {}})]:
+            for fname, digest in entry["files"].items():
+                path = self.root / fname
+                if not path.is_file():
+                    raise DatasetError("%s: missing dataset file" % path)
+                if sha256_file(path) != digest:
+                    raise DatasetError("%s: checksum mismatch (corrupted or modified)" % path)

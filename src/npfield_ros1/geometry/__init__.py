@@ -1,0 +1,27 @@
+"""Planar geometry: footprint polygons, point-in-polygon queries, rigid transforms.
+
+Conventions: poses are ``(x, y, theta)`` in metres and radians; polygons are ``(K, 2)``
+arrays of vertices in the body frame (``_base``), stored counter-clockwise.
+"""
+
+from npfield_ros1.geometry.errors import GeometryError
+from npfield_ros1.geometry.polygon import (
+    Footprint,
+    load_footprints,
+    points_in_polygon,
+    rectangle_polygon,
+    transform_points,
+    validate_polygon,
+    validate_pose,
+)
+
+__all__ = [
+    "GeometryError",
+    "Footprint",
+    "load_footprints",
+    "points_in_polygon",
+    "rectangle_polygon",
+    "transform_points",
+    "validate_polygon",
+    "validate_pose",
+]

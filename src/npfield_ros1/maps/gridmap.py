@@ -1,0 +1,67 @@
+"""The GridMap container and resampling between resolutions."""
+
+import math
+from dataclasses import dataclass, field
+from typing import Tuple
+
+import cv2
+import numpy as np
+
+from npfield_ros1.maps.errors import MapError
+
+FREE, OCCUPIED, UNKNOWN = 0, 100, -1
+
+
+@dataclass
+class GridMap:
+    """An occupancy grid in the ``map`` frame."""
+
+    data: np.ndarray  # (H, W) int8, 0..100 or -1; row = y (upwards), col = x
+    resolution: float  # metres per cell
+    origin: Tuple[float, float] = (0.0, 0.0)  # map-frame (x, y) of the lower-left corner of cell (0, 0) [m]
+    name: str = "map"
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.data = np.asarray(self.data)
+        if self.data.ndim != 2 or self.data.size == 0:
+            raise MapError("%s: map data must be a non-empty 2-D array, got shape %s" % (self.name, self.data.shape))
+        if not (math.isfinite(self.resolution) and self.resolution > 0):
+            raise MapError("%s: resolution must be positive, got %r" % (self.name, self.resolution))
+        self.data = self.data.astype(np.int8, copy=False)
+
+    @property
+    def shape(self):
+        return self.data.shape
+
+    def occupied(self, unknown_is_occupied: bool = True) -> np.ndarray:
+        occ = self.data >= 50
+        return occ | (self.data < 0) if unknown_is_occupied else occ
+
+    def has_free_space(self) -> bool:
+        return bool(np.any((self.data >= 0) & (self.data < 50)))
+
+
+def resample(gmap: GridMap, resolution: float) -> GridMap:
+    """Resample to ``resolution`` keeping the metric extent.
+
+    Downsampling is conservative: a target cell is occupied if any source cell under it
+    is, else unknown if any is unknown, else free (OpenCV's area interpolation of the
+    indicator images gives the "any" test for arbitrary, non-integer ratios).
+    """
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise MapError("%s: target resolution must be positive, got %r" % (gmap.name, resolution))
+    if abs(gmap.resolution - resolution) < 1e-12:
+        return gmap
+    h, w = gmap.shape
+    th = max(1, int(round(h * gmap.resolution / resolution)))
+    tw = max(1, int(round(w * gmap.resolution / resolution)))
+    occ = (gmap.data >= 50).astype(np.float32)
+    unk = (gmap.data < 0).astype(np.float32)
+    interp = cv2.INTER_AREA if resolution > gmap.resolution else cv2.INTER_NEAREST
+    occ_r = cv2.resize(occ, (tw, th), interpolation=interp) > 1e-6
+    unk_r = cv2.resize(unk, (tw, th), interpolation=interp) > 1e-6
+    data = np.full((th, tw), FREE, dtype=np.int8)
+    data[unk_r] = UNKNOWN
+    data[occ_r] = OCCUPIED
+    return GridMap(data, resolution, gmap.origin, gmap.name, dict(gmap.meta, resampled_from=gmap.resolution))

@@ -1,0 +1,83 @@
+"""Publishes the reference footprint potential of the current map, for RViz and checks.
+
+Subscribes ``map`` (nav_msgs/OccupancyGrid), publishes ``~potential`` (OccupancyGrid,
+latched, values round(100 * J) at ``~resolution``) and ``~rejected`` (std_msgs/UInt32,
+latched count of malformed maps).
+"""
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import rospy
+from nav_msgs.msg import OccupancyGrid
+from std_msgs.msg import UInt32
+
+import numpy as np
+
+from npfield_ros1.config import ConfigError, from_dict
+from npfield_ros1.geometry import load_footprints
+from npfield_ros1.maps import MapError, resample
+from npfield_ros1.potential import PotentialConfig, PotentialError, potential_field
+from npfield_ros1.ros.conversions import grid_from_msg, msg_from_grid
+from npfield_ros1.ros.errors import RosInterfaceError
+
+DEFAULT_FOOTPRINTS = str(Path(__file__).resolve().parents[3] / "config" / "footprints.yaml")
+
+
+@dataclass
+class ReferencePotentialConfig:
+    """Parameters of the reference_potential node (private namespace)."""
+
+    footprints_file: str = DEFAULT_FOOTPRINTS  # the package's footprints
+    footprint: str = "husky_folded"  # the arm folded is the driving configuration
+    heading: float = 0.0  # rad, robot heading the field is evaluated for
+    resolution: float = 0.1  # m, the models' cell size: J's slope is per cell
+    potential: PotentialConfig = PotentialConfig()
+
+    def __post_init__(self):
+        if not (math.isfinite(self.heading) and self.resolution > 0):
+            raise ConfigError("~heading must be finite and ~resolution positive")
+
+
+class ReferencePotentialNode:
+    def __init__(self, cfg: ReferencePotentialConfig):
+        self.cfg = cfg
+        fps = load_footprints(cfg.footprints_file)
+        if cfg.footprint not in fps:
+            raise ConfigError("~footprint: %r not in %s (known: %s)" % (cfg.footprint, cfg.footprints_file, ", ".join(fps)))
+        self.polygon = fps[cfg.footprint].polygon
+        self.rejected = 0
+        self.pub = rospy.Publisher("~potential", OccupancyGrid, queue_size=1, latch=True)
+        self.pub_rejected = rospy.Publisher("~rejected", UInt32, queue_size=1, latch=True)
+        self.pub_rejected.publish(UInt32(0))
+        self.sub = rospy.Subscriber("map", OccupancyGrid, self.on_map, queue_size=1)
+
+    def on_map(self, msg: OccupancyGrid):
+        try:
+            gmap = resample(grid_from_msg(msg, self.sub.resolved_name), self.cfg.resolution)
+            field = potential_field(gmap.data, gmap.resolution, self.polygon, self.cfg.heading, self.cfg.potential)
+        except (RosInterfaceError, MapError, PotentialError) as exc:
+            self.rejected += 1
+            rospy.logwarn_throttle(5.0, "reference_potential: rejected map: %s" % exc)
+            self.pub_rejected.publish(UInt32(self.rejected))
+            return
+        values = np.rint(field * 100.0).astype(np.int8)
+        self.pub.publish(msg_from_grid(values, gmap.resolution, gmap.origin, msg.header.frame_id, msg.header.stamp))
+
+
+def read_config() -> ReferencePotentialConfig:
+    """The node's private parameters into its config (only nodes read the parameter server)."""
+    params = rospy.get_param("~", {})
+    params = {k: v for k, v in params.items() if k in ReferencePotentialConfig.__dataclass_fields__}
+    return from_dict(ReferencePotentialConfig, params, rospy.get_name())
+
+
+def main():
+    rospy.init_node("reference_potential")
+    try:
+        node = ReferencePotentialNode(read_config())  # noqa: F841 (kept alive by its subscriber)
+    except Exception as exc:  # a bad parameter: say which and exit non-zero
+        rospy.logfatal("reference_potential: %s" % exc)
+        raise SystemExit(2)
+    rospy.spin()
