@@ -57,10 +57,11 @@ test-unit:
 	$(RUN) python -m pytest -q test/unit
 
 test-ros:
-	@set -e; for t in test/rostest/*.test; do \
-	  echo "rostest $$t"; \
-	  bash -c '$(RUN) rostest --text npfield_ros1 '"$$(basename $$t)"; \
-	done
+	@pass=0; fail=0; for t in test/rostest/*.test; do \
+	  echo "== rostest $$t"; \
+	  if bash -c '$(RUN) rostest npfield_ros1 '"$$(basename $$t)"; then pass=$$((pass+1)); else fail=$$((fail+1)); echo "FAILED: $$t"; fi; \
+	done; \
+	echo "rostest: $$pass passed, $$fail failed"; test $$fail -eq 0
 
 bench: setup
 	$(RUN) python benchmarks/bench_dataset.py

@@ -61,10 +61,6 @@ def validate_polygon(vertices, name: str = "polygon") -> np.ndarray:
         raise GeometryError("%s: a polygon needs at least 3 vertices, got %d" % (name, len(poly)))
     if not np.all(np.isfinite(poly)):
         raise GeometryError("%s: vertices must be finite" % name)
-    x, y = poly[:, 0], poly[:, 1]
-    area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-    if abs(area2) < 1e-12:
-        raise GeometryError("%s: polygon has zero area" % name)
     k = len(poly)
     for i in range(k):
         for j in range(i + 1, k):
@@ -72,6 +68,10 @@ def validate_polygon(vertices, name: str = "polygon") -> np.ndarray:
                 continue  # adjacent edges share a vertex by construction
             if _segments_intersect(poly[i], poly[(i + 1) % k], poly[j], poly[(j + 1) % k]):
                 raise GeometryError("%s: polygon is self-intersecting (edges %d and %d)" % (name, i, j))
+    x, y = poly[:, 0], poly[:, 1]
+    area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    if abs(area2) < 1e-12:
+        raise GeometryError("%s: polygon has zero area" % name)
     return poly if area2 > 0 else poly[::-1].copy()
 
 
