@@ -14,6 +14,7 @@ from npfield_ros1.potential import PotentialError
 
 USER_ERRORS = (ConfigError, DatasetError, GeometryError, MapError, PotentialError)
 DEFAULT_DATASET_CONFIG = Path(__file__).resolve().parents[2] / "config" / "dataset.yaml"
+DEFAULT_TRAIN_CONFIG = Path(__file__).resolve().parents[2] / "config" / "train.yaml"
 
 
 def _map_sources(paths):
@@ -69,6 +70,38 @@ def cmd_verify(args) -> int:
     return 0
 
 
+def cmd_train(args) -> int:
+    from npfield_ros1.models.train import load_train_config, strip_train_state, train
+
+    cfg, model_over = load_train_config(args.config, args.variant)
+    if args.steps:
+        cfg.steps = args.steps
+    metrics = train(args.variant, args.data, args.out, cfg, model_over, device=args.device,
+                    resume=not args.no_resume, progress=not args.quiet)
+    if args.strip and int(__import__("os").environ.get("RANK", "0")) == 0:
+        strip_train_state(args.out)
+    print(json.dumps(metrics))
+    return 0
+
+
+def cmd_evaluate(args) -> int:
+    from npfield_ros1.models.evaluate import evaluate, format_table, write_json
+
+    res = evaluate(args.model, args.data, queries=args.queries, device=args.device, threads=args.threads)
+    if args.out:
+        write_json(res, args.out)
+    print(json.dumps(res, indent=1))
+    print(format_table([res]))
+    return 0
+
+
+def cmd_figure(args) -> int:
+    from npfield_ros1.models.evaluate import comparison_figure
+
+    print(comparison_figure(args.models, args.data, args.out, submap=args.submap, footprint=args.footprint))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="npfield", description="Dynamic Neural Potential Field tools")
     sub = p.add_subparsers(dest="command", required=True)
@@ -101,10 +134,47 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--direction", type=int, default=0)
     s.set_defaults(func=cmd_show)
 
+    t = sub.add_parser("train", help="train a neural potential model")
+    t.add_argument("--variant", required=True, choices=["static_mlp", "dynamic_mlp", "gpt"])
+    t.add_argument("--data", required=True, help="dataset directory")
+    t.add_argument("--out", required=True, help="checkpoint file (resumed from if it exists)")
+    t.add_argument("--config", default=str(DEFAULT_TRAIN_CONFIG))
+    t.add_argument("--steps", type=int, help="override the number of steps")
+    t.add_argument("--device", default="cpu", help="cpu or cuda")
+    t.add_argument("--no-resume", action="store_true", help="start afresh even if the checkpoint exists")
+    t.add_argument("--strip", action="store_true", help="drop the optimizer state at the end (for shipping)")
+    t.add_argument("--quiet", action="store_true")
+    t.set_defaults(func=cmd_train)
+
+    ev = sub.add_parser("evaluate", help="accuracy on the test split and the reversal stress set")
+    ev.add_argument("--model", required=True)
+    ev.add_argument("--data", required=True)
+    ev.add_argument("--queries", type=int, default=500, help="fixed random queries per frame")
+    ev.add_argument("--device", default="cpu")
+    ev.add_argument("--threads", type=int, default=2)
+    ev.add_argument("--out", help="write the metrics JSON here")
+    ev.set_defaults(func=cmd_evaluate)
+
+    fg = sub.add_parser("figure", help="heat maps of models next to the reference on a held-out scene")
+    fg.add_argument("--models", nargs="+", required=True)
+    fg.add_argument("--data", required=True)
+    fg.add_argument("--out", required=True)
+    fg.add_argument("--submap", type=int)
+    fg.add_argument("--footprint", type=int, default=0)
+    fg.set_defaults(func=cmd_figure)
+
     v = ds.add_parser("verify", help="check a dataset's files against its manifest")
     v.add_argument("--data", required=True)
     v.set_defaults(func=cmd_verify)
     return p
+
+
+def _model_errors():
+    """ModelError without importing torch for the dataset commands."""
+    import sys as _sys
+
+    mod = _sys.modules.get("npfield_ros1.models.errors")
+    return (mod.ModelError,) if mod else ()
 
 
 def main(argv=None) -> int:
@@ -112,7 +182,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except USER_ERRORS as exc:
+    except USER_ERRORS + _model_errors() as exc:
         print("npfield: error: %s" % exc, file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -1,0 +1,28 @@
+"""Neural potential models (PyTorch): NPField-StaticMLP, NPField-DynamicMLP, NPField-GPT,
+their checkpoints, training, evaluation and the inference API used by the MPC.
+
+torch is imported here and in this subpackage only.
+"""
+
+from npfield_ros1.models.dynamic_mlp import DynamicMLP, DynamicMLPConfig
+from npfield_ros1.models.errors import ModelError
+from npfield_ros1.models.gpt import GPT, GPTConfig
+from npfield_ros1.models.static_mlp import StaticMLP, StaticMLPConfig
+
+VARIANTS = {
+    "static_mlp": (StaticMLP, StaticMLPConfig),
+    "dynamic_mlp": (DynamicMLP, DynamicMLPConfig),
+    "gpt": (GPT, GPTConfig),
+}
+
+
+def build_model(variant: str, cfg=None):
+    """Instantiate a variant by name with its config (default config when None)."""
+    if variant not in VARIANTS:
+        raise ModelError("unknown model variant %r (known: %s)" % (variant, ", ".join(VARIANTS)))
+    cls, cfg_cls = VARIANTS[variant]
+    return cls(cfg if cfg is not None else cfg_cls())
+
+
+__all__ = ["VARIANTS", "build_model", "ModelError", "StaticMLP", "DynamicMLP", "GPT",
+           "StaticMLPConfig", "DynamicMLPConfig", "GPTConfig"]

@@ -1,0 +1,81 @@
+"""Checkpoints: weights plus the model config, the dataset manifest summary, metrics and
+(optionally) the training state for resuming. Loading validates variant and shapes."""
+
+import dataclasses
+import hashlib
+import os
+from pathlib import Path
+
+import torch
+
+from npfield_ros1.config import ConfigError, from_dict
+from npfield_ros1.models import VARIANTS, build_model
+from npfield_ros1.models.errors import ModelError
+
+CKPT_VERSION = 1
+
+
+def dataset_summary(ds) -> dict:
+    """What a checkpoint records about the data it was trained on."""
+    raw = (Path(ds.root) / "manifest.json").read_bytes()
+    m = ds.manifest
+    return {
+        "path": str(ds.root), "manifest_sha256": hashlib.sha256(raw).hexdigest(), "seed": m["seed"],
+        "counts": m["counts"], "splits": {k: len(v) for k, v in m["splits"].items()},
+        "stress": len(m.get("stress_ids", [])), "footprints": m["footprints"],
+        "obstacle": m["config"]["obstacle"],  # the walker model the dynamic variants learned
+    }
+
+
+def save_checkpoint(path, model, extra: dict) -> None:
+    """Write atomically (temporary file + rename) so a crash never leaves a truncated file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    core = model.module if hasattr(model, "module") else model
+    blob = {
+        "version": CKPT_VERSION,
+        "variant": core.variant,
+        "config": dataclasses.asdict(core.cfg),
+        "state_dict": {k: v.detach().cpu() for k, v in core.state_dict().items()},
+    }
+    blob.update(extra)
+    tmp = path.parent / (".%s.partial-%d" % (path.name, os.getpid()))
+    try:
+        torch.save(blob, tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def read_checkpoint(path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError("%s: checkpoint not found" % path)
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # torch raises several types for truncated/corrupt zip archives
+        raise ModelError("%s: not a readable checkpoint (truncated or corrupt: %s)" % (path, exc)) from None
+    if not isinstance(blob, dict) or blob.get("version") != CKPT_VERSION or "state_dict" not in blob:
+        raise ModelError("%s: not an npfield_ros1 checkpoint (version %r)" % (path, blob.get("version") if isinstance(blob, dict) else None))
+    return blob
+
+
+def load_model(path, variant: str = None, device: str = "cpu"):
+    """Rebuild the model stored in ``path``; ``variant`` if given must match."""
+    blob = read_checkpoint(path)
+    v = blob.get("variant")
+    if v not in VARIANTS:
+        raise ModelError("%s: unknown variant %r in checkpoint" % (path, v))
+    if variant is not None and v != variant:
+        raise ModelError("%s: checkpoint is variant %r, expected %r" % (path, v, variant))
+    try:
+        cfg = from_dict(VARIANTS[v][1], blob["config"], "%s:config" % path)
+    except ConfigError as exc:
+        raise ModelError(str(exc)) from None
+    model = build_model(v, cfg)
+    try:
+        model.load_state_dict(blob["state_dict"], strict=True)
+    except RuntimeError as exc:
+        raise ModelError("%s: weights do not fit the %s architecture: %s" % (path, v, str(exc).splitlines()[0])) from None
+    return model.to(device).eval(), blob

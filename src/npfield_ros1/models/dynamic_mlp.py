@@ -1,0 +1,85 @@
+"""NPField-DynamicMLP: current frame + obstacle state + query pose -> H potentials from
+parallel heads (one small MLP per horizon step on a shared trunk)."""
+
+from dataclasses import dataclass, field
+
+import torch
+import torch.nn as nn
+
+from npfield_ros1.models.common import (
+    EncoderConfig, FootprintEncoder, MapEncoder, OccupancyDecoder, mlp, obstacle_features, pose_features, sample_local,
+)
+
+
+@dataclass
+class DynamicMLPConfig:
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    hidden: int = 256  # trunk width
+    layers: int = 2  # trunk hidden layers
+    head_hidden: int = 64  # width of each per-step head
+    horizon: int = 10  # H parallel heads
+
+
+class ParallelHeads(nn.Module):
+    """H independent 2-layer MLPs evaluated as one batched einsum."""
+
+    def __init__(self, n_in: int, hidden: int, horizon: int):
+        super().__init__()
+        self.w1 = nn.Parameter(torch.randn(horizon, n_in, hidden) / n_in ** 0.5)
+        self.b1 = nn.Parameter(torch.zeros(horizon, hidden))
+        self.w2 = nn.Parameter(torch.randn(horizon, hidden) / hidden ** 0.5)
+        self.b2 = nn.Parameter(torch.zeros(horizon))
+
+    def forward(self, x):  # (..., n_in) -> (..., H)
+        h = torch.nn.functional.gelu(torch.einsum("...i,hij->...hj", x, self.w1) + self.b1)
+        return (h * self.w2).sum(-1) + self.b2
+
+
+class DynamicMLP(nn.Module):
+    variant = "dynamic_mlp"
+    dynamic = True  # consumes the k = 0 frame and the obstacle state
+
+    def __init__(self, cfg: DynamicMLPConfig):
+        super().__init__()
+        self.cfg = cfg
+        e = cfg.encoder
+        self.window = e.submap_size * e.resolution
+        self.map_enc = MapEncoder(e)
+        self.fp_enc = FootprintEncoder(e)
+        self.decoder = OccupancyDecoder(e.map_embed, e.submap_size)
+        # + obstacle (4) + robot-minus-obstacle offset in the obstacle's frame and its length (3)
+        n_in = e.map_embed + e.fp_embed + e.channels + 4 + 4 * e.fourier + 4 + 3
+        self.trunk = nn.Sequential(mlp([n_in] + [cfg.hidden] * cfg.layers), nn.GELU())
+        self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon)
+
+    def forward(self, grid, fp_img, poses, obstacle=None):
+        """Training pass (what DistributedDataParallel wraps): potentials and occupancy logits."""
+        enc = self.encode(grid, fp_img)
+        pred = self.query(enc, poses, obstacle)
+        return pred, self.aux_logits(enc)
+
+    def encode(self, grid, fp_img):
+        fmap, g = self.map_enc(grid)
+        return {"fmap": fmap, "g": g, "fp": self.fp_enc(fp_img)}
+
+    def aux_logits(self, enc):
+        return self.decoder(enc["g"])
+
+    def query(self, enc, poses, obstacle):
+        """poses (B, Q, 3), obstacle (B, 3) state at k = 0 -> (B, Q, H) potentials."""
+        b, q, _ = poses.shape
+        local = sample_local(enc["fmap"], poses[..., :2], self.window)
+        ctx = torch.cat([enc["g"], enc["fp"], obstacle_features(obstacle, self.window)], -1)
+        x = torch.cat([ctx.unsqueeze(1).expand(b, q, -1), local,
+                       pose_features(poses, self.window, self.cfg.encoder.fourier),
+                       relative_features(poses, obstacle)], -1)
+        return torch.sigmoid(self.heads(self.trunk(x)))  # (B, Q, H)
+
+
+def relative_features(poses, obstacle):
+    """Robot position relative to the obstacle, in the obstacle's heading frame [m]: (B, Q, 3)."""
+    d = poses[..., :2] - obstacle[:, None, :2]
+    c, s = torch.cos(obstacle[:, None, 2:3]), torch.sin(obstacle[:, None, 2:3])
+    along = c * d[..., 0:1] + s * d[..., 1:2]
+    across = -s * d[..., 0:1] + c * d[..., 1:2]
+    return torch.cat([along, across, torch.sqrt((d ** 2).sum(-1, keepdim=True) + 1e-6)], -1)

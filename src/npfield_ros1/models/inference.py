@@ -1,0 +1,190 @@
+"""Inference API used by the MPC and the nodes.
+
+``NeuralPotential.load(path).encode(submap, footprint, obstacles)`` runs the encoders once
+per re-plan and returns a :class:`PotentialContext`; its ``potential(poses)`` gives the
+potentials of N poses over the horizon, (N, H), and their exact Jacobian (N, H, 3) by
+reverse-mode autograd; ``stage_potential(poses)`` gives pose k at step k only, (H,) and
+(H, 3), which is what an MPC stage needs every iteration.
+
+Frames: everything is in the sub-map frame (``_local``): metres from the window's
+lower-left corner, 0..S*res. Obstacles are (x, y, heading[, speed]) at the current time.
+"""
+
+import math
+
+import numpy as np
+import torch
+
+from npfield_ros1.dataset.config import ObstacleConfig
+from npfield_ros1.geometry import Footprint, validate_polygon
+from npfield_ros1.models.checkpoint import load_model
+from npfield_ros1.models.common import NO_OBSTACLE
+from npfield_ros1.models.errors import ModelError
+
+
+class NeuralPotential:
+    def __init__(self, model, device: str = "cpu", threads: int = 2, max_obstacles: int = 3,
+                 obstacle: ObstacleConfig = ObstacleConfig(), meta=None):
+        if threads < 1:
+            raise ModelError("threads must be >= 1")
+        torch.set_num_threads(threads)
+        self.model = model.to(device).eval()
+        self.device = device
+        self.max_obstacles = max_obstacles
+        self.obstacle = obstacle  # shape and default speed of obstacles (as in the training data)
+        e = model.cfg.encoder
+        self.size, self.res = e.submap_size, e.resolution
+        self.window = self.size * self.res
+        self.horizon = model.cfg.horizon
+        self.meta = meta or {}
+        for p in self.model.parameters():
+            p.requires_grad_(False)
+
+    @classmethod
+    def load(cls, path, device: str = "cpu", threads: int = 2, max_obstacles: int = 3, variant: str = None):
+        if device.startswith("cuda") and not torch.cuda.is_available():
+            raise ModelError("device %r requested but CUDA is not available" % device)
+        model, blob = load_model(path, variant, device)
+        cfg = blob.get("dataset", {}).get("obstacle")
+        obs = ObstacleConfig(**cfg) if cfg else ObstacleConfig()
+        return cls(model, device, threads, max_obstacles, obs, {"path": str(path), "metrics": blob.get("metrics", {})})
+
+    @property
+    def variant(self) -> str:
+        return self.model.variant
+
+    # -- input checks -------------------------------------------------------------------
+    def _submap(self, submap) -> np.ndarray:
+        a = np.asarray(submap)
+        if a.shape != (self.size, self.size):
+            raise ModelError("sub-map must have shape (%d, %d), got %s" % (self.size, self.size, a.shape))
+        if not np.issubdtype(a.dtype, np.integer):
+            raise ModelError("sub-map must hold integer occupancy values (0..100, -1), got dtype %s" % a.dtype)
+        if a.min() < -1 or a.max() > 100:
+            raise ModelError("sub-map values must lie in 0..100 or be -1")
+        return a.astype(np.int8)
+
+    def _footprint(self, footprint) -> np.ndarray:
+        a = np.asarray(footprint)
+        if a.ndim == 2 and a.shape[1] == 2 and a.shape[0] != self.size:
+            return Footprint("footprint", validate_polygon(a)).image(self.size, self.res)
+        if a.shape != (self.size, self.size):
+            raise ModelError("footprint image must have shape (%d, %d), got %s" % (self.size, self.size, a.shape))
+        if not np.any(a):
+            raise ModelError("footprint image is empty")
+        return (a != 0).astype(np.uint8)
+
+    def _obstacles(self, obstacles) -> np.ndarray:
+        if obstacles is None:
+            return np.zeros((0, 4))
+        a = np.asarray(obstacles, dtype=np.float64)
+        if a.size == 0:
+            return np.zeros((0, 4))
+        if a.ndim != 2 or a.shape[1] not in (3, 4):
+            raise ModelError("obstacles must be (M, 3) [x, y, heading] or (M, 4) [.., speed], got %s" % (a.shape,))
+        if not np.all(np.isfinite(a)):
+            raise ModelError("obstacle states contain NaN or infinite values")
+        if a.shape[1] == 3:
+            a = np.column_stack([a, np.full(len(a), self.obstacle.speed)])
+        centre = self.window / 2
+        order = np.argsort(np.hypot(a[:, 0] - centre, a[:, 1] - centre))  # M nearest to the robot (window centre)
+        return a[order[: self.max_obstacles]]
+
+    def _render(self, submap, obstacles, k: int) -> np.ndarray:
+        from npfield_ros1.dataset.config import DatasetConfig
+        from npfield_ros1.dataset.sampling import obstacle_cells
+
+        cfg = DatasetConfig(submap_size=self.size, resolution=self.res, obstacle=self.obstacle)
+        out = submap.copy()
+        t = k * self.obstacle.dt
+        for x, y, th, v in obstacles:
+            rr, cc = obstacle_cells((x + v * t * math.cos(th), y + v * t * math.sin(th), th), cfg, out.shape)
+            out[rr, cc] = 100
+        return out
+
+    # -- API ----------------------------------------------------------------------------
+    def encode(self, submap, footprint, obstacles=None) -> "PotentialContext":
+        """Once per re-plan. submap (S, S) static occupancy; footprint: (S, S) image or (K, 2)
+        polygon [m, base_link]; obstacles (M, 3|4) in the sub-map frame at the current time."""
+        grid = self._submap(submap)
+        fp = self._footprint(footprint)
+        obs = self._obstacles(obstacles)
+        dev = self.device
+        with torch.no_grad():
+            if self.model.dynamic:
+                frame = self._render(grid, obs, 0)
+                enc = self.model.encode(torch.from_numpy(frame)[None].to(dev), torch.from_numpy(fp)[None].to(dev))
+                states = obs[:, :3] if len(obs) else np.asarray([NO_OBSTACLE])
+                states_t = torch.as_tensor(states, dtype=torch.float32, device=dev)  # (M', 3)
+            else:
+                frames = np.stack([self._render(grid, obs, k) for k in range(1, self.horizon + 1)])  # (H, S, S)
+                fps = np.broadcast_to(fp, frames.shape).copy()
+                enc = self.model.encode(torch.from_numpy(frames).to(dev), torch.from_numpy(fps).to(dev))
+                states_t = None
+        return PotentialContext(self, enc, states_t)
+
+
+class PotentialContext:
+    """Per-re-plan state: encodings and obstacle contexts. Not thread-safe."""
+
+    def __init__(self, owner: NeuralPotential, enc, states):
+        self.owner, self.enc, self.states = owner, enc, states
+        self.horizon = owner.horizon
+
+    def _poses(self, poses) -> torch.Tensor:
+        a = np.asarray(poses, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != 3:
+            raise ModelError("poses must be (N, 3) [x, y, theta], got %s" % (a.shape,))
+        if not np.all(np.isfinite(a)):
+            raise ModelError("poses contain NaN or infinite values")
+        w = self.owner.window
+        if np.any(a[:, :2] < 0) or np.any(a[:, :2] > w):
+            bad = a[np.argmax(np.any((a[:, :2] < 0) | (a[:, :2] > w), axis=1))]
+            raise ModelError("pose %s lies outside the %.1f m window [0, %.1f]^2" % (bad.tolist(), w, w))
+        return torch.as_tensor(a, dtype=torch.float32, device=self.owner.device)
+
+    def _all_steps(self, p: torch.Tensor) -> torch.Tensor:
+        """(N, 3) -> (N, H) summed over obstacle contexts."""
+        m = self.owner.model
+        if m.dynamic:
+            n_obs = self.states.shape[0]
+            enc = {k: v.expand(n_obs, *v.shape[1:]) for k, v in self.enc.items()}
+            y = m.query(enc, p[None].expand(n_obs, -1, -1), self.states)  # (M, N, H)
+            return y.sum(0)
+        y = m.query(self.enc, p[None].expand(self.horizon, -1, -1))  # (H, N, 1): frame k for every pose
+        return y[..., 0].T
+
+    def potential(self, poses, jacobian: bool = True):
+        """poses (N, 3) -> values (N, H) [and Jacobian (N, H, 3) w.r.t. (x, y, theta)], float64."""
+        p = self._poses(poses)
+        n, h = p.shape[0], self.horizon
+        if not jacobian:
+            with torch.no_grad():
+                return self._all_steps(p).double().cpu().numpy()
+        # Pose n's outputs depend on pose n only, so replicating the batch H times and
+        # back-propagating the "diagonal" y[h-th copy][n, h] gives the whole Jacobian in one pass.
+        rep = p.repeat(h, 1).requires_grad_(True)  # (H*N, 3)
+        with torch.enable_grad():
+            y = self._all_steps(rep).view(h, n, h)  # (copy, N, H)
+            diag = torch.stack([y[k, :, k] for k in range(h)], dim=1)  # (N, H)
+            (g,) = torch.autograd.grad(diag.sum(), rep)
+        return diag.detach().double().cpu().numpy(), g.view(h, n, 3).transpose(0, 1).double().cpu().numpy()
+
+    def stage_potential(self, poses, jacobian: bool = True):
+        """poses (H, 3), pose k at step k -> values (H,) [and Jacobian (H, 3)], float64."""
+        p = self._poses(poses)
+        h = self.horizon
+        if p.shape[0] != h:
+            raise ModelError("stage_potential needs exactly H = %d poses, got %d" % (h, p.shape[0]))
+        m = self.owner.model
+        p = p.clone().requires_grad_(jacobian)
+        with torch.set_grad_enabled(jacobian):
+            if m.dynamic:
+                y = self._all_steps(p)  # (H, H)
+                vals = torch.diagonal(y)
+            else:
+                vals = m.query(self.enc, p[:, None, :])[:, 0, 0]  # frame k with pose k: (H,)
+            if not jacobian:
+                return vals.double().cpu().numpy()
+            (g,) = torch.autograd.grad(vals.sum(), p)
+        return vals.detach().double().cpu().numpy(), g.double().cpu().numpy()
