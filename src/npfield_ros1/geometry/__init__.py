@@ -5,10 +5,13 @@ arrays of vertices in the body frame (``_base``), stored counter-clockwise.
 """
 
 from npfield_ros1.geometry.errors import GeometryError
+from npfield_ros1.geometry.obstacles import MovingObstacle, ObstacleSet, covering_circles
+from npfield_ros1.geometry.path import path_length, point_at, project, reference_trajectory, validate_path, wrap_angle
 from npfield_ros1.geometry.polygon import (
     Footprint,
     load_footprints,
     points_in_polygon,
+    polygon_distance,
     rectangle_polygon,
     transform_points,
     validate_polygon,
@@ -17,9 +20,19 @@ from npfield_ros1.geometry.polygon import (
 
 __all__ = [
     "GeometryError",
+    "MovingObstacle",
+    "ObstacleSet",
+    "covering_circles",
+    "path_length",
+    "point_at",
+    "project",
+    "reference_trajectory",
+    "validate_path",
+    "wrap_angle",
     "Footprint",
     "load_footprints",
     "points_in_polygon",
+    "polygon_distance",
     "rectangle_polygon",
     "transform_points",
     "validate_polygon",

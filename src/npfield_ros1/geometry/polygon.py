@@ -176,3 +176,28 @@ def load_footprints(path: Union[str, Path]) -> Dict[str, Footprint]:
 def footprints_from_mapping(mapping: Dict[str, Sequence], source: str = "config") -> Dict[str, Footprint]:
     """Validate an in-memory ``{name: vertices}`` mapping into footprints."""
     return {n: Footprint(str(n), validate_polygon(v, "%s: footprints.%s" % (source, n))) for n, v in mapping.items()}
+
+
+def _segment_distance(p1, p2, q1, q2) -> float:
+    if _segments_intersect(p1, p2, q1, q2):
+        return 0.0
+
+    def pt_seg(p, a, b):
+        ab = b - a
+        t = min(1.0, max(0.0, float(np.dot(p - a, ab) / np.dot(ab, ab))))
+        return float(np.hypot(*(a + t * ab - p)))
+
+    return min(pt_seg(p1, q1, q2), pt_seg(p2, q1, q2), pt_seg(q1, p1, p2), pt_seg(q2, p1, p2))
+
+
+def polygon_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Distance [m] between two simple polygons (K, 2) in one frame; 0 when they overlap."""
+    if points_in_polygon(a[:1], b)[0] or points_in_polygon(b[:1], a)[0]:
+        return 0.0
+    best = math.inf
+    for i in range(len(a)):
+        for j in range(len(b)):
+            best = min(best, _segment_distance(a[i], a[(i + 1) % len(a)], b[j], b[(j + 1) % len(b)]))
+            if best == 0.0:
+                return 0.0
+    return best

@@ -49,20 +49,20 @@ class BatchSampler:
         if step == "absent":  # a dynamic model's sample without a moving obstacle
             target = np.repeat(np.asarray(labels[0, f, cells, ps])[:, None], self.h, axis=1)
             dist = np.full(target.shape, np.inf, dtype=np.float32)
-            return (np.asarray(ds.get("submaps", i)), self.fp_images[f], poses, np.asarray(NO_OBSTACLE, np.float32),
+            return (np.array(ds.get("submaps", i)), self.fp_images[f], poses, np.asarray(NO_OBSTACLE, np.float32),
                     target.astype(np.float32) / 65535.0, dist)
         if step is None:
             vs = v0 + d * self.h + np.arange(self.h)
             target = np.asarray(labels[vs[:, None], f, cells[None, :], ps[None, :]]).T  # (Q, H)
-            grid = np.asarray(frames[d, 0])
+            grid = np.array(frames[d, 0])
             centres = obs_track[1:, :2]  # (H, 2)
         elif step == 0:
             target = np.asarray(labels[0, f, cells, ps])[:, None]
-            grid = np.asarray(ds.get("submaps", i))
+            grid = np.array(ds.get("submaps", i))
             centres = np.full((1, 2), np.inf, dtype=np.float32)
         else:
             target = np.asarray(labels[v0 + d * self.h + step - 1, f, cells, ps])[:, None]
-            grid = np.asarray(frames[d, step])
+            grid = np.array(frames[d, step])
             centres = obs_track[step:step + 1, :2]
         dist = np.sqrt(((poses[:, None, :2] - centres[None]) ** 2).sum(-1))  # (Q, H')
         target = target.astype(np.float32) / 65535.0

@@ -84,10 +84,11 @@ def _check_grid(grid, resolution):
     return g
 
 
-def footprint_potential_batch(sdf: np.ndarray, resolution: float, polygon, poses, w1=1.0 / math.pi, w2=0.5):
-    """Footprint potential for many poses on a precomputed SDF.
+def min_sdf_under_footprint(sdf: np.ndarray, resolution: float, polygon, poses) -> np.ndarray:
+    """Minimum SDF [cells] over the grid cells the footprint covers at each pose.
 
-    sdf: (H, W) cells; poses: (N, 3) grid frame [m, m, rad]. Returns (N,) float64.
+    sdf: (H, W) cells; poses: (N, 3) grid frame [m, m, rad]. Returns (N,) float64; the
+    footprint is collision-free against the grid exactly when the value is > 0.
     """
     poly = validate_polygon(polygon, "footprint")
     poses = validate_pose(np.atleast_2d(poses), "poses")
@@ -120,8 +121,16 @@ def footprint_potential_batch(sdf: np.ndarray, resolution: float, polygon, poses
                     "pose %s covers no grid cell and lies outside the grid" % (p[np.argmax(bad)].tolist(),)
                 )
             smin[none] = sdf[r0[none], c0[none]]
-        out[i0:i0 + chunk] = cell_potential(smin, w1, w2)
+        out[i0:i0 + chunk] = smin
     return out
+
+
+def footprint_potential_batch(sdf: np.ndarray, resolution: float, polygon, poses, w1=1.0 / math.pi, w2=0.5):
+    """Footprint potential for many poses on a precomputed SDF.
+
+    sdf: (H, W) cells; poses: (N, 3) grid frame [m, m, rad]. Returns (N,) float64.
+    """
+    return cell_potential(min_sdf_under_footprint(sdf, resolution, polygon, poses), w1, w2)
 
 
 def footprint_potential(grid, resolution, polygon, pose, w1=1.0 / math.pi, w2=0.5, unknown_is_occupied=True):

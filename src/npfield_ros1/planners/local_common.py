@@ -1,0 +1,66 @@
+"""Pieces the local-planner plugins share: the path, goal test, local map crop, commands."""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from npfield_ros1.geometry import validate_path
+from npfield_ros1.maps import GridMap
+from npfield_ros1.planners.base import PlannerError, RobotState, VelocityCommand
+from npfield_ros1.potential import occupancy_mask, sdf_cells
+
+
+@dataclass
+class GoalConfig:
+    xy_tolerance: float = 0.25  # m, as move_base's default for a Husky
+
+
+class PathFollowerMixin:
+    """set_plan / is_goal_reached common to every local planner."""
+
+    path = None
+    goal_cfg = GoalConfig()
+
+    def set_plan(self, path) -> None:
+        try:
+            self.path = validate_path(path)
+        except ValueError as exc:
+            raise PlannerError("set_plan: %s" % exc) from None
+        self.on_new_plan()
+
+    def on_new_plan(self):
+        pass
+
+    def is_goal_reached(self, state: RobotState) -> bool:
+        if self.path is None:
+            return False
+        return math.hypot(state.x - self.path[-1, 0], state.y - self.path[-1, 1]) <= self.goal_cfg.xy_tolerance
+
+    def _need_plan(self):
+        if self.path is None:
+            raise PlannerError("compute_velocity_commands called before set_plan")
+
+
+def local_clearance(grid: GridMap, centre, half_size_m: float, unknown_is_occupied: bool = True):
+    """Crop a square window around ``centre`` (outside the map = occupied) and return the
+    clearance field [m] (SDF in metres) with its origin (map frame) and resolution."""
+    res = grid.resolution
+    n = int(math.ceil(2 * half_size_m / res))
+    c0 = int(math.floor((centre[0] - half_size_m - grid.origin[0]) / res))
+    r0 = int(math.floor((centre[1] - half_size_m - grid.origin[1]) / res))
+    window = np.full((n, n), 100, dtype=np.int8)
+    h, w = grid.shape
+    rs, re = max(0, r0), min(h, r0 + n)
+    cs, ce = max(0, c0), min(w, c0 + n)
+    if rs < re and cs < ce:
+        window[rs - r0:re - r0, cs - c0:ce - c0] = grid.data[rs:re, cs:ce]
+    sdf = sdf_cells(occupancy_mask(window, unknown_is_occupied)).astype(np.float64) * res
+    origin = (grid.origin[0] + c0 * res, grid.origin[1] + r0 * res)
+    return np.where(np.isfinite(sdf), sdf, 1e3), origin
+
+
+def velocity_command(state: RobotState, a: float, w: float, dt: float, limits) -> VelocityCommand:
+    """The (v, omega) to send after applying acceleration ``a`` for ``dt``, within limits."""
+    v = min(max(state.v + a * dt, limits.v_min), limits.v_max)
+    return VelocityCommand(float(v), float(min(max(w, -limits.w_max), limits.w_max)))

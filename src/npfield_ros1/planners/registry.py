@@ -1,0 +1,33 @@
+"""Plugin registry: names as in move_base's ``base_local_planner`` parameter.
+
+Entries are imported lazily, so choosing Theta* never imports torch or CasADi.
+"""
+
+import importlib
+from typing import Dict, Tuple
+
+from npfield_ros1.planners.base import PlannerError
+
+_REGISTRY: Dict[str, Tuple[str, str]] = {
+    "npfield_ros1/ThetaStar": ("npfield_ros1.planners.theta_star", "ThetaStarPlanner"),
+    "npfield_ros1/MPPI": ("npfield_ros1.planners.mppi_planner", "MPPIPlanner"),
+    "npfield_ros1/CIAOStar": ("npfield_ros1.planners.ciao_planner", "CIAOStarPlanner"),
+}
+
+
+def register(name: str, module: str, cls: str) -> None:
+    """Add a plugin (third-party planners can register themselves)."""
+    _REGISTRY[name] = (module, cls)
+
+
+def known_planners():
+    return sorted(_REGISTRY)
+
+
+def create_planner(name: str, config=None, **kwargs):
+    """Instantiate plugin ``name`` with ``config`` (a mapping or the plugin's config dataclass)."""
+    if name not in _REGISTRY:
+        raise PlannerError("unknown planner %r (known: %s)" % (name, ", ".join(known_planners())))
+    module, cls = _REGISTRY[name]
+    plugin = getattr(importlib.import_module(module), cls)
+    return plugin.from_config(config or {}, **kwargs)

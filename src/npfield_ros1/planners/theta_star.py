@@ -1,0 +1,155 @@
+"""Any-angle Theta* on the occupancy grid, with the paper's simplified footprint: a circle
+whose diameter is the robot width, i.e. the grid inflated by half the width.
+
+Written by hand (no maintained Python Theta* exists) and compiled with numba: a 512 x 512
+grid corner to corner is planned in well under a second (see README).
+"""
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from npfield_ros1.config import from_dict
+from npfield_ros1.maps import GridMap
+from npfield_ros1.planners.base import GlobalPlanner, PlannerError, PlanResult
+from npfield_ros1.potential import occupancy_mask, sdf_cells
+
+SQRT2 = math.sqrt(2.0)
+
+
+@dataclass
+class ThetaStarConfig:
+    robot_width: float = 0.66  # m, the Husky's width: inflation radius is half of it
+    unknown_is_occupied: bool = True  # never plan through unobserved space
+
+    def __post_init__(self):
+        if not self.robot_width >= 0:
+            raise PlannerError("theta_star.robot_width must be >= 0")
+
+
+@numba.njit(cache=True)
+def _los_cells(blocked, r0, c0, r1, c1):
+    """Line of sight between cell centres: the segment, sampled at a quarter cell, crosses
+    only free cells. Grazing a blocked corner can slip through; the inflation band (half the
+    robot width) is the margin that absorbs it."""
+    n = max(abs(r1 - r0), abs(c1 - c0)) * 4 + 1
+    for i in range(n + 1):
+        t = i / n
+        r = r0 + (r1 - r0) * t
+        c = c0 + (c1 - c0) * t
+        ri, ci = int(math.floor(r + 0.5)), int(math.floor(c + 0.5))
+        if blocked[ri, ci]:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _theta_star(blocked, sr, sc, gr, gc):
+    h, w = blocked.shape
+    n = h * w
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, np.int64)
+    closed = np.zeros(n, np.bool_)
+    start, goal = sr * w + sc, gr * w + gc
+    g[start] = 0.0
+    parent[start] = start
+    heap = [(math.hypot(gr - sr, gc - sc), start)]
+
+    expansions = 0
+    drs = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
+    dcs = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
+    while len(heap) > 0:
+        _, s = heapq.heappop(heap)
+        if closed[s]:
+            continue
+        closed[s] = True
+        expansions += 1
+        if s == goal:
+            break
+        r, c = s // w, s % w
+        p = parent[s]
+        pr, pc = p // w, p % w
+        for k in range(8):
+            nr, nc = r + drs[k], c + dcs[k]
+            if nr < 0 or nr >= h or nc < 0 or nc >= w:
+                continue
+            t = nr * w + nc
+            if blocked[nr, nc] or closed[t]:
+                continue
+            if drs[k] != 0 and dcs[k] != 0 and (blocked[r, nc] or blocked[nr, c]):
+                continue  # no corner cutting
+            if _los_cells(blocked, pr, pc, nr, nc):
+                cand, par = g[p] + math.hypot(nr - pr, nc - pc), p
+            else:
+                cand, par = g[s] + (SQRT2 if drs[k] != 0 and dcs[k] != 0 else 1.0), s
+            if cand < g[t]:
+                g[t] = cand
+                parent[t] = par
+                heapq.heappush(heap, (cand + math.hypot(gr - nr, gc - nc), t))
+    if not closed[goal]:
+        return np.zeros((0, 2), np.int64), expansions, np.inf
+    cells = []
+    s = goal
+    while s != start:
+        cells.append(s)
+        s = parent[s]
+    cells.append(start)
+    out = np.empty((len(cells), 2), np.int64)
+    for i in range(len(cells)):
+        out[len(cells) - 1 - i, 0] = cells[i] // w
+        out[len(cells) - 1 - i, 1] = cells[i] % w
+    return out, expansions, g[goal]
+
+
+class ThetaStarPlanner(GlobalPlanner):
+    def __init__(self, cfg: ThetaStarConfig = ThetaStarConfig()):
+        self.cfg = cfg
+
+    @classmethod
+    def from_config(cls, config, **_):
+        return cls(config if isinstance(config, ThetaStarConfig) else from_dict(ThetaStarConfig, config, "theta_star"))
+
+    def inflated(self, grid: GridMap) -> np.ndarray:
+        """(H, W) bool: cells where the robot's circle would touch an obstacle."""
+        occ = occupancy_mask(grid.data, self.cfg.unknown_is_occupied)
+        clearance_m = sdf_cells(occ) * grid.resolution  # to the nearest occupied cell's border
+        return clearance_m < 0.5 * self.cfg.robot_width
+
+    def _cell(self, grid: GridMap, p, what):
+        x, y = float(p[0]), float(p[1])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise PlannerError("theta_star: %s is not finite" % what)
+        c = int(math.floor((x - grid.origin[0]) / grid.resolution))
+        r = int(math.floor((y - grid.origin[1]) / grid.resolution))
+        if not (0 <= r < grid.shape[0] and 0 <= c < grid.shape[1]):
+            return None
+        return r, c
+
+    def make_plan(self, grid: GridMap, start, goal) -> PlanResult:
+        t0 = time.perf_counter()
+        s, g = self._cell(grid, start, "start"), self._cell(grid, goal, "goal")
+        if s is None or g is None:
+            return PlanResult(False, message="%s lies outside the map" % ("start" if s is None else "goal"))
+        blocked = self.inflated(grid)
+        occ = occupancy_mask(grid.data, self.cfg.unknown_is_occupied)
+        if occ[g]:
+            return PlanResult(False, message="goal lies in an obstacle")
+        if blocked[g]:
+            return PlanResult(False, message="goal is closer than half the robot width to an obstacle")
+        if occ[s]:
+            return PlanResult(False, message="start lies in an obstacle")
+        blocked = blocked.copy()
+        blocked[s] = False  # a robot already inside the inflation band may still drive out of it
+        cells, expansions, cost = _theta_star(blocked, s[0], s[1], g[0], g[1])
+        if len(cells) == 0:
+            return PlanResult(False, message="no path: goal unreachable (enclosed or blocked)", expansions=int(expansions))
+        res = grid.resolution
+        path = np.column_stack([grid.origin[0] + (cells[:, 1] + 0.5) * res, grid.origin[1] + (cells[:, 0] + 0.5) * res])
+        path[0] = (float(start[0]), float(start[1]))
+        path[-1] = (float(goal[0]), float(goal[1]))
+        length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
+        return PlanResult(True, path, length, "ok in %.3f s" % (time.perf_counter() - t0), int(expansions))

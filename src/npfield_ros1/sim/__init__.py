@@ -1,0 +1,7 @@
+"""ROS-free simulation: closed-loop episodes of a local planner in a map with moving
+obstacles, with exact footprint collision checks. The ROS simulator nodes and the
+benchmarks build on it."""
+
+from npfield_ros1.sim.closed_loop import EpisodeResult, run_episode
+
+__all__ = ["EpisodeResult", "run_episode"]

@@ -1,0 +1,60 @@
+import math
+
+import numpy as np
+import pytest
+
+from npfield_ros1.maps import GridMap
+from npfield_ros1.planners import PlannerError, create_planner, known_planners
+
+
+def _planner(**cfg):
+    return create_planner("npfield_ros1/ThetaStar", cfg)
+
+
+def test_straight_line_in_free_space():
+    grid = GridMap(np.zeros((40, 60), np.int8), 0.1, (-1.0, 2.0))
+    r = _planner().make_plan(grid, (-0.5, 2.5), (4.5, 5.5))
+    assert r.success
+    assert len(r.path) == 2  # any-angle: one segment
+    assert r.cost == pytest.approx(math.hypot(5.0, 3.0))
+    np.testing.assert_allclose(r.path[0], (-0.5, 2.5))
+    np.testing.assert_allclose(r.path[-1], (4.5, 5.5))
+
+
+def test_detour_around_wall_keeps_half_width_clearance():
+    data = np.zeros((60, 80), np.int8)
+    data[0:45, 38:42] = 100  # wall from the bottom, gap at the top
+    grid = GridMap(data, 0.1)
+    p = _planner(robot_width=0.66)
+    r = p.make_plan(grid, (1.0, 1.0), (7.0, 1.0))
+    assert r.success and len(r.path) > 2
+    assert r.cost > 2 * math.hypot(3.0, 3.8)  # has to climb over the inflated wall end at y = 4.83 m
+    # Every point along the polyline stays out of the inflated wall.
+    blocked = p.inflated(grid)
+    for a, b in zip(r.path[:-1], r.path[1:]):
+        for t in np.linspace(0, 1, 200):
+            x, y = a + t * (b - a)
+            assert not blocked[int(y / 0.1), int(x / 0.1)] or (x, y) == tuple(r.path[0])
+    # The path stays within the map.
+    assert (r.path >= 0).all() and (r.path[:, 0] <= 8.0).all() and (r.path[:, 1] <= 6.0).all()
+
+
+def test_enclosed_goal_is_refused_as_a_result():
+    data = np.zeros((50, 50), np.int8)
+    data[20:31, 20] = data[20:31, 30] = 100
+    data[20, 20:31] = data[30, 20:31] = 100
+    grid = GridMap(data, 0.1)
+    r = _planner(robot_width=0.2).make_plan(grid, (0.5, 0.5), (2.55, 2.55))
+    assert not r.success and "unreachable" in r.message and r.path is None
+    r = _planner().make_plan(grid, (0.5, 0.5), (2.05, 2.55))
+    assert not r.success and "obstacle" in r.message
+    r = _planner().make_plan(grid, (0.5, 0.5), (9.0, 0.5))
+    assert not r.success and "outside" in r.message
+
+
+def test_registry_errors():
+    assert {"npfield_ros1/ThetaStar", "npfield_ros1/MPPI", "npfield_ros1/CIAOStar"} <= set(known_planners())
+    with pytest.raises(PlannerError, match=r"unknown planner 'npfield_ros1/DWA' \(known: .*npfield_ros1/ThetaStar"):
+        create_planner("npfield_ros1/DWA")
+    with pytest.raises(Exception, match="unknown field"):
+        create_planner("npfield_ros1/ThetaStar", {"robot_widht": 0.5})
