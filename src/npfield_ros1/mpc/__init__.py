@@ -4,6 +4,7 @@ problems built on it (CIAO*'s convex-region OCP; the neural-potential SQP MPC).
 casadi is imported in this subpackage only.
 """
 
+from npfield_ros1.mpc.controller import LocalWindow, MPCConfig, MPCError, NPFieldMPC, crop_window
 from npfield_ros1.mpc.dynamics import casadi_rk4
 
-__all__ = ["casadi_rk4"]
+__all__ = ["casadi_rk4", "LocalWindow", "MPCConfig", "MPCError", "NPFieldMPC", "crop_window"]

@@ -12,6 +12,9 @@ _REGISTRY: Dict[str, Tuple[str, str]] = {
     "npfield_ros1/ThetaStar": ("npfield_ros1.planners.theta_star", "ThetaStarPlanner"),
     "npfield_ros1/MPPI": ("npfield_ros1.planners.mppi_planner", "MPPIPlanner"),
     "npfield_ros1/CIAOStar": ("npfield_ros1.planners.ciao_planner", "CIAOStarPlanner"),
+    "npfield_ros1/NPFieldGPT": ("npfield_ros1.planners.npfield_planner", "NPFieldGPT"),
+    "npfield_ros1/NPFieldDynamicMLP": ("npfield_ros1.planners.npfield_planner", "NPFieldDynamicMLP"),
+    "npfield_ros1/NPFieldStaticMLP": ("npfield_ros1.planners.npfield_planner", "NPFieldStaticMLP"),
 }
 
 

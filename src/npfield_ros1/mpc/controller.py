@@ -1,0 +1,336 @@
+"""Nonlinear MPC for the Husky with a neural potential as a differentiable cost, solved by
+sequential quadratic programming with a Gauss-Newton Hessian.
+
+Problem: x = (x, y, theta, v), u = (a, omega), stages k = 1..N at time k*dt (the models'
+horizon steps). Cost sum_k ||x_k - x_ref,k||^2_Wx + ||u_k||^2_Wu + w_o J_o(x_k, k), plus a
+terminal weight. The potential enters as the residual sqrt(w_o J) so only first
+derivatives of the network are needed (its exact Jacobian comes from autograd).
+
+Why the SQP loop is written here: CasADi's sqpmethod wants an exact or BFGS Hessian of an
+expression graph; a Gauss-Newton Hessian of an external network is assembled explicitly
+in a few lines, and the QP itself is CasADi's (qrqp by default; osqp selectable).
+
+Local window: a 50 x 50, 0.1 m sub-map, axes aligned with the map, whose centre is
+``window_ahead`` metres ahead of the robot along its heading, snapped to map cells (so
+that cells are copied, never interpolated). Cells outside the map are occupied. Poses
+go from map to window frame by subtracting the window origin; stage poses outside the
+window are evaluated at the nearest window point with zero gradient across the border.
+"""
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from npfield_ros1.config import ConfigError
+from npfield_ros1.geometry import ObstacleSet, rectangle_polygon, reference_trajectory, transform_points, validate_path
+from npfield_ros1.geometry.kinematics import DiffDriveLimits, rk4_step
+from npfield_ros1.geometry.path import wrap_angle
+from npfield_ros1.geometry.polygon import polygon_distance, validate_polygon
+from npfield_ros1.maps import GridMap, resample
+from npfield_ros1.mpc.dynamics import casadi_rk4
+from npfield_ros1.potential import min_sdf_under_footprint, occupancy_mask, sdf_cells
+
+
+class MPCError(RuntimeError):
+    """Raised for bad MPC configuration or input (solver trouble is a flagged result)."""
+
+
+@dataclass
+class MPCConfig:
+    horizon: int = 10  # N stages = the models' H
+    dt: float = 0.5  # s per stage = the dataset's step
+    speed: float = 0.4  # m/s desired along the path
+    limits: DiffDriveLimits = field(default_factory=DiffDriveLimits)
+    w_pos: float = 2.0  # [1/m^2]
+    w_heading: float = 0.3  # [1/rad^2]
+    w_speed: float = 0.5
+    w_a: float = 0.5
+    w_w: float = 0.3
+    w_terminal: float = 4.0  # multiplies the last stage's tracking weights
+    w_obstacle: float = 4.0  # w_o on the neural potential (J in (0, 1) per obstacle context)
+    mode: str = "rti"  # rti: few QP steps per cycle, warm-started; converged: iterate to tol
+    rti_iterations: int = 2
+    max_iterations: int = 15
+    tol: float = 1e-3  # step norm for "converged"
+    qp_solver: str = "qrqp"  # a CasADi conic plugin: qrqp, osqp, ...
+    window_ahead: float = 1.0  # m the window centre leads the robot
+    max_obstacles: int = 3  # M nearest obstacles summed
+    safety_margin_cells: float = 0.0  # required min SDF under the footprint (> this) for execution
+
+    def __post_init__(self):
+        if self.horizon < 1 or not self.dt > 0:
+            raise ConfigError("mpc: horizon >= 1 and dt > 0 required")
+        if self.mode not in ("rti", "converged"):
+            raise ConfigError("mpc.mode must be rti or converged, got %r" % self.mode)
+        if min(self.w_pos, self.w_heading, self.w_speed, self.w_a, self.w_w, self.w_obstacle) < 0:
+            raise ConfigError("mpc weights must be >= 0")
+
+
+@dataclass
+class LocalWindow:
+    """The model's sub-map and where it sits in the map frame."""
+
+    grid: np.ndarray  # (S, S) int8
+    origin: np.ndarray  # (2,) map-frame position of the window's lower-left corner [m]
+    size_m: float
+
+    def to_local(self, poses_map):
+        p = np.array(poses_map, dtype=np.float64)
+        p[..., :2] -= self.origin
+        return p
+
+
+def crop_window(gmap: GridMap, centre_xy, size: int, resolution: float) -> LocalWindow:
+    """Crop ``size`` x ``size`` cells around ``centre_xy`` (snapped to cells); outside = occupied."""
+    if abs(gmap.resolution - resolution) > 1e-9:
+        gmap = resample(gmap, resolution)
+    c0 = int(round((centre_xy[0] - gmap.origin[0]) / resolution)) - size // 2
+    r0 = int(round((centre_xy[1] - gmap.origin[1]) / resolution)) - size // 2
+    out = np.full((size, size), 100, np.int8)
+    h, w = gmap.shape
+    rs, re, cs, ce = max(0, r0), min(h, r0 + size), max(0, c0), min(w, c0 + size)
+    if rs < re and cs < ce:
+        out[rs - r0:re - r0, cs - c0:ce - c0] = gmap.data[rs:re, cs:ce]
+    origin = np.array([gmap.origin[0] + c0 * resolution, gmap.origin[1] + r0 * resolution])
+    return LocalWindow(out, origin, size * resolution)
+
+
+class NPFieldMPC:
+    """One controller per configuration: ``step(state, path, grid, obstacles, t)``."""
+
+    def __init__(self, cfg: MPCConfig, potential, footprint):
+        self.cfg = cfg
+        self.pot = potential  # npfield_ros1.models.inference.NeuralPotential
+        if potential.horizon != cfg.horizon:
+            raise MPCError("mpc.horizon %d != the model's horizon %d" % (cfg.horizon, potential.horizon))
+        self.footprint = validate_polygon(footprint, "mpc.footprint")
+        n = cfg.horizon
+        self.F = casadi_rk4(cfg.dt, 4)
+        x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
+        fx = self.F(x, u)
+        self.lin = ca.Function("lin", [x, u], [fx, ca.jacobian(fx, x), ca.jacobian(fx, u)]).map(n)
+        nv = 6 * n  # w = [u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N]
+        self.nv = nv
+        self.qp = ca.conic("mpc_qp", cfg.qp_solver, {"h": ca.Sparsity.dense(nv, nv), "a": ca.Sparsity.dense(4 * n, nv)},
+                           {"print_iter": False, "print_header": False} if cfg.qp_solver == "qrqp" else {})
+        self.prev_U = None
+        self.prev_X = None
+        self.force_failure = False  # test hook: make the next solve fail
+
+    # -- helpers --------------------------------------------------------------------------
+    def _rollout(self, x0, U):
+        X = [np.asarray(x0, float)]
+        for k in range(len(U)):
+            X.append(rk4_step(X[-1], U[k], self.cfg.dt))
+        return np.array(X)
+
+    def _weights(self):
+        c = self.cfg
+        w = np.tile([c.w_pos, c.w_pos, c.w_heading, c.w_speed], (c.horizon, 1))
+        w[-1] *= c.w_terminal
+        return w  # (N, 4)
+
+    def _potential(self, ctx, X, window):
+        """Stage potentials J_k(x_k) (N,) and gradients (N, 3) in the map frame."""
+        local = window.to_local(X[1:, :3])
+        lo, hi = 1e-6, window.size_m - 1e-6
+        clamped = local.copy()
+        clamped[:, :2] = np.clip(local[:, :2], lo, hi)
+        vals, jac = ctx.stage_potential(clamped)
+        jac = jac.copy()
+        outside = (local[:, :2] < lo) | (local[:, :2] > hi)
+        jac[:, :2][outside] = 0.0  # the clamp's derivative across the border
+        return vals, jac
+
+    def _cost(self, X, U, ref, vals):
+        c = self.cfg
+        e = X[1:] - ref
+        e[:, 2] = wrap_angle(e[:, 2])
+        return float((self._weights() * e ** 2).sum() + c.w_a * (U[:, 0] ** 2).sum() + c.w_w * (U[:, 1] ** 2).sum()
+                     + c.w_obstacle * vals.sum())
+
+    def _qp_step(self, x0, X, U, ref, vals, jac):
+        """Solve the Gauss-Newton QP in the deltas; returns (dU (N, 2), dX (N, 4)) or None."""
+        c, n = self.cfg, self.cfg.horizon
+        fx, A, B = self.lin(X[:-1].T, U.T)
+        fx, A, B = np.array(fx), np.array(A), np.array(B)  # (4, N), (4, 4N), (4, 2N)
+        H = np.zeros((self.nv, self.nv))
+        g = np.zeros(self.nv)
+        wt = self._weights()
+        for k in range(n):
+            iu, ix = 6 * k, 6 * k + 2
+            H[iu, iu] += 2 * c.w_a
+            H[iu + 1, iu + 1] += 2 * c.w_w
+            g[iu] += 2 * c.w_a * U[k, 0]
+            g[iu + 1] += 2 * c.w_w * U[k, 1]
+            e = X[k + 1] - ref[k]
+            e[2] = wrap_angle(e[2])
+            H[ix:ix + 4, ix:ix + 4] += 2 * np.diag(wt[k])
+            g[ix:ix + 4] += 2 * wt[k] * e
+            # Gauss-Newton on r = sqrt(w_o J): r r' = w_o J' J' / (4 J), r r_x = w_o J' / 2.
+            jk = max(vals[k], 1e-6)
+            grad = np.zeros(4)
+            grad[:3] = jac[k]
+            H[ix:ix + 4, ix:ix + 4] += 2 * c.w_obstacle * np.outer(grad, grad) / (4 * jk)
+            g[ix:ix + 4] += c.w_obstacle * grad
+        H += 1e-6 * np.eye(self.nv)
+        # Linearised dynamics: dx_{k+1} - A_k dx_k - B_k du_k = f(x_k, u_k) - x_{k+1}, dx_0 = 0.
+        Aeq = np.zeros((4 * n, self.nv))
+        beq = np.zeros(4 * n)
+        for k in range(n):
+            r = slice(4 * k, 4 * k + 4)
+            Aeq[r, 6 * k + 2:6 * k + 6] = np.eye(4)
+            Aeq[r, 6 * k:6 * k + 2] = -B[:, 2 * k:2 * k + 2]
+            if k > 0:
+                Aeq[r, 6 * (k - 1) + 2:6 * (k - 1) + 6] = -A[:, 4 * k:4 * k + 4]
+            beq[r] = fx[:, k] - X[k + 1]
+        lim = c.limits
+        lbx, ubx = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
+        for k in range(n):
+            lbx[6 * k] = -lim.a_max - U[k, 0]
+            ubx[6 * k] = lim.a_max - U[k, 0]
+            lbx[6 * k + 1] = -lim.w_max - U[k, 1]
+            ubx[6 * k + 1] = lim.w_max - U[k, 1]
+            lbx[6 * k + 5] = lim.v_min - X[k + 1, 3]
+            ubx[6 * k + 5] = lim.v_max - X[k + 1, 3]
+        try:
+            sol = self.qp(h=H, g=g, a=Aeq, lba=beq, uba=beq, lbx=lbx, ubx=ubx)
+        except RuntimeError:
+            return None
+        if not self.qp.stats().get("success", False):
+            return None
+        dw = np.array(sol["x"]).ravel()
+        if not np.all(np.isfinite(dw)):
+            return None
+        d = dw.reshape(n, 6)
+        return d[:, :2], d[:, 2:]
+
+    def _safety(self, X, window_grid_map: GridMap, obstacles: ObstacleSet, sdf):
+        """Exact footprint check of stages 1..N: (safe, min SDF [cells], min obstacle distance [m])."""
+        g = window_grid_map
+        poses = X[1:, :3] - np.array([g.origin[0], g.origin[1], 0.0])
+        inside = (poses[:, 0] >= 0) & (poses[:, 1] >= 0) & (poses[:, 0] < g.shape[1] * g.resolution) & (
+            poses[:, 1] < g.shape[0] * g.resolution)
+        m = np.full(len(poses), -np.inf)
+        if inside.any():
+            m[inside] = min_sdf_under_footprint(sdf, g.resolution, self.footprint, poses[inside])
+        d_obs = math.inf
+        for k in range(len(poses)):
+            rob = transform_points(self.footprint, X[k + 1, :3])
+            for o in obstacles.obstacles:
+                p = o.pose_at((k + 1) * self.cfg.dt)
+                d_obs = min(d_obs, polygon_distance(rob, transform_points(rectangle_polygon(o.length, o.width), p)))
+        min_sdf = float(m.min())
+        return (min_sdf > self.cfg.safety_margin_cells and d_obs > 0.0), min_sdf, d_obs
+
+    def _braking(self, x0):
+        lim, n = self.cfg.limits, self.cfg.horizon
+        U = np.zeros((n, 2))
+        v = x0[3]
+        for k in range(n):
+            a = -min(lim.a_max, max(v, 0.0) / self.cfg.dt) if v > 0 else min(lim.a_max, -v / self.cfg.dt)
+            U[k, 0] = a
+            v += a * self.cfg.dt
+        return U
+
+    # -- the control cycle ------------------------------------------------------------------
+    def step(self, state, reference_path, grid: GridMap, obstacles: ObstacleSet = ObstacleSet(), t: float = 0.0):
+        """state (x, y, theta, v) map frame; reference_path (K, 2) map frame; obstacles now.
+
+        Returns (u (2,), predicted trajectory (N+1, 4), info dict).
+        """
+        c, n = self.cfg, self.cfg.horizon
+        t_start = time.perf_counter()
+        x0 = np.asarray(state, dtype=np.float64)
+        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+            raise MPCError("state must be 4 finite numbers (x, y, theta, v)")
+        path = validate_path(reference_path, "reference_path")
+        ref = reference_trajectory(path, x0[:2], c.speed, c.dt, n)
+        # Unwrap reference headings next to the robot's so the residual is continuous.
+        ref[:, 2] = x0[2] + wrap_angle(ref[:, 2] - x0[2])
+        centre = x0[:2] + c.window_ahead * np.array([math.cos(x0[2]), math.sin(x0[2])])
+        window = crop_window(grid, centre, self.pot.size, self.pot.res)
+        near = obstacles.nearest(x0[:2], c.max_obstacles)
+        obs_local = np.array([[o.x - window.origin[0], o.y - window.origin[1],
+                               math.atan2(o.vy, o.vx) if o.speed > 1e-3 else o.theta, o.speed] for o in near.obstacles])
+        obs_local = obs_local.reshape(-1, 4)
+        inside = ((obs_local[:, :2] >= 0) & (obs_local[:, :2] <= window.size_m)).all(axis=1)
+        t_crop = time.perf_counter()
+        ctx = self.pot.encode(window.grid, self.footprint, obs_local[inside])
+        t_enc = time.perf_counter()
+        # Warm start: shift the previous controls, re-simulate from the measured state.
+        if self.prev_U is not None:
+            U = np.vstack([self.prev_U[1:], self.prev_U[-1:]])
+        else:
+            U = np.zeros((n, 2))
+        X = self._rollout(x0, U)
+        iters, status = 0, "ok"
+        vals, jac = self._potential(ctx, X, window)
+        budget = c.rti_iterations if c.mode == "rti" else c.max_iterations
+        for it in range(budget):
+            step = None if self.force_failure else self._qp_step(x0, X, U, ref, vals, jac)
+            if step is None:
+                status = "solver_failed"
+                break
+            dU, dX = step
+            iters += 1
+            alpha = 1.0
+            if c.mode == "converged":  # backtracking on the cost of the re-simulated trajectory
+                cur = self._cost(X, U, ref, vals)
+                while alpha > 1e-3:
+                    Ut = U + alpha * dU
+                    Xt = self._rollout(x0, Ut)
+                    vt, jt = self._potential(ctx, Xt, window)
+                    if self._cost(Xt, Ut, ref, vt) <= cur:
+                        break
+                    alpha *= 0.5
+            U = U + alpha * dU
+            U[:, 0] = np.clip(U[:, 0], -c.limits.a_max, c.limits.a_max)
+            U[:, 1] = np.clip(U[:, 1], -c.limits.w_max, c.limits.w_max)
+            X = self._rollout(x0, U)
+            X[:, 3] = np.clip(X[:, 3], c.limits.v_min, c.limits.v_max)
+            vals, jac = self._potential(ctx, X, window)
+            if np.linalg.norm(alpha * dU) < c.tol:
+                break
+        else:
+            if c.mode == "converged" and budget > 0:
+                status = "not_converged"
+        t_solve = time.perf_counter()
+        wmap = GridMap(window.grid, self.pot.res, tuple(window.origin))
+        sdf = sdf_cells(occupancy_mask(window.grid))
+        fallback = None
+        if status == "solver_failed" or not np.all(np.isfinite(U)):
+            fallback = "solver_failed"
+        else:
+            safe, min_sdf, d_obs = self._safety(X, wmap, near, sdf)
+            if not safe:
+                fallback = "unsafe_plan"
+        if fallback is not None:
+            # 1) the previous plan shifted by one cycle, if it is still safe; 2) brake.
+            candidates = []
+            if self.prev_U is not None:
+                candidates.append(("shifted_previous", np.vstack([self.prev_U[1:], self.prev_U[-1:]])))
+            candidates.append(("braking", self._braking(x0)))
+            for name, Uc in candidates:
+                Xc = self._rollout(x0, Uc)
+                safe, min_sdf, d_obs = self._safety(Xc, wmap, near, sdf)
+                if safe or name == "braking":
+                    U, X = Uc, Xc
+                    status = "%s:%s" % (fallback, name)
+                    break
+        self.prev_U = U
+        self.prev_X = X
+        t_end = time.perf_counter()
+        info = {
+            "status": status, "iterations": iters, "ok": fallback is None,
+            "time_crop": t_crop - t_start, "time_encode": t_enc - t_crop, "time_solve": t_solve - t_enc,
+            "time_total": t_end - t_start, "min_clearance_cells": min_sdf, "min_obstacle_distance": d_obs,
+            "potential": vals.tolist(), "reference": ref, "window_origin": window.origin.tolist(),
+        }
+        return U[0].copy(), X, info
+
+    def reset(self):
+        self.prev_U = self.prev_X = None

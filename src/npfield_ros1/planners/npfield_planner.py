@@ -1,0 +1,70 @@
+"""``npfield_ros1/NPFieldGPT``, ``.../NPFieldDynamicMLP``, ``.../NPFieldStaticMLP``: the
+neural-potential MPC as local-planner plugins."""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from npfield_ros1.config import from_dict
+from npfield_ros1.planners.base import LocalPlanner, RobotState, World
+from npfield_ros1.planners.local_common import GoalConfig, PathFollowerMixin, velocity_command
+
+MODELS_DIR = Path(__file__).resolve().parents[3] / "models"
+
+
+@dataclass
+class NPFieldPlannerConfig:
+    model: str = ""  # checkpoint; empty = the shipped models/<variant>.pt
+    device: str = "cpu"
+    threads: int = 2  # torch intra-op threads: the budget is two CPU cores
+    footprint: list = field(default_factory=lambda: [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]])
+    control_period: float = 0.1  # s between cycles: cmd_vel is the speed reached after it
+    mpc: "object" = None  # MPCConfig
+    goal: GoalConfig = field(default_factory=GoalConfig)
+
+
+class NPFieldPlanner(PathFollowerMixin, LocalPlanner):
+    variant = None
+
+    def __init__(self, cfg: NPFieldPlannerConfig):
+        from npfield_ros1.models.inference import NeuralPotential
+        from npfield_ros1.mpc import NPFieldMPC
+
+        self.cfg = cfg
+        self.goal_cfg = cfg.goal
+        path = cfg.model or str(MODELS_DIR / ("%s.pt" % self.variant))
+        pot = NeuralPotential.load(path, cfg.device, cfg.threads, cfg.mpc.max_obstacles, variant=self.variant)
+        self.mpc = NPFieldMPC(cfg.mpc, pot, cfg.footprint)
+
+    @classmethod
+    def from_config(cls, config, **_):
+        from npfield_ros1.mpc import MPCConfig
+
+        if isinstance(config, NPFieldPlannerConfig):
+            return cls(config)
+        config = dict(config)
+        mpc = from_dict(MPCConfig, config.pop("mpc", {}) or {}, "mpc")
+        cfg = from_dict(NPFieldPlannerConfig, config, "npfield_planner")
+        cfg.mpc = mpc
+        return cls(cfg)
+
+    def on_new_plan(self):
+        self.mpc.reset()
+
+    def compute_velocity_commands(self, state: RobotState, world: World):
+        self._need_plan()
+        u, X, info = self.mpc.step(state.as_array(), self.path, world.grid, world.obstacles, world.t)
+        cmd = velocity_command(state, u[0], u[1], self.cfg.control_period, self.cfg.mpc.limits)
+        info["predicted"] = X[1:]
+        return cmd, info
+
+
+class NPFieldGPT(NPFieldPlanner):
+    variant = "gpt"
+
+
+class NPFieldDynamicMLP(NPFieldPlanner):
+    variant = "dynamic_mlp"
+
+
+class NPFieldStaticMLP(NPFieldPlanner):
+    variant = "static_mlp"

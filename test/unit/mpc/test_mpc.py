@@ -1,0 +1,118 @@
+"""The neural-potential MPC: dynamics, closed-loop behaviour, fallbacks, safety check."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from npfield_ros1.geometry import MovingObstacle, ObstacleSet
+from npfield_ros1.geometry.kinematics import exact_step, rk4_step
+from npfield_ros1.maps import GridMap
+from npfield_ros1.mpc import MPCConfig, NPFieldMPC, casadi_rk4, crop_window
+from npfield_ros1.planners import create_planner
+from npfield_ros1.sim import run_episode
+
+from helpers import FOLDED, REPO
+
+MODEL = REPO / "models" / "dynamic_mlp.pt"
+
+
+@pytest.fixture(scope="module")
+def potential():
+    from npfield_ros1.models.inference import NeuralPotential
+
+    return NeuralPotential.load(MODEL, threads=2)
+
+
+def test_casadi_dynamics_match_analytic_solution():
+    f = casadi_rk4(0.5, 4)
+    for s, u in [((0, 0, 0.2, 0.4), (0.0, 0.8)), ((1, -1, -2.0, 0.5), (0.0, -1.0)), ((0, 0, 0, 0.1), (0.3, 0.5))]:
+        got = np.array(f(s, u)).ravel()
+        np.testing.assert_allclose(got, rk4_step(s, u, 0.5, 4), atol=1e-12)
+        np.testing.assert_allclose(got, exact_step(s, u, 0.5), atol=2e-6)
+
+
+def test_crop_window_placement_and_outside_is_occupied():
+    data = np.zeros((30, 40), np.int8)
+    data[10, 10] = 100
+    g = GridMap(data, 0.1, (1.0, 2.0))
+    w = crop_window(g, (2.05, 3.05), 50, 0.1)
+    np.testing.assert_allclose(w.origin, [1.0 + 10 * 0.1 - 2.5 + 0.0, 2.0 + 10 * 0.1 - 2.5])
+    assert w.grid.shape == (50, 50)
+    # map cell (10, 10) lands at window cell (10 - r0, 10 - c0) with r0 = c0 = 10 - 25
+    assert w.grid[25, 25] == 100 and w.grid[0, 0] == 100 and w.grid[26, 26] == 0
+    np.testing.assert_allclose(w.to_local([[2.05, 3.05, 0.3]]), [[2.55, 2.55, 0.3]], atol=1e-12)
+
+
+def _episode(name, grid, start, goal, obstacles, **mpc):
+    p = create_planner(name, {"mpc": mpc})
+    return run_episode(p, grid, start, goal, obstacles, FOLDED, max_time=60)
+
+
+def test_reaches_goal_in_free_space():
+    grid = GridMap(np.zeros((60, 100), np.int8), 0.1)
+    r = _episode("npfield_ros1/NPFieldDynamicMLP", grid, (1.0, 3.0, 0.0), (8.5, 3.5), [])
+    assert r.success, r.message
+    assert r.time < 30
+
+
+def test_bends_around_static_wall():
+    data = np.zeros((60, 100), np.int8)
+    data[0:38, 48:52] = 100
+    r = _episode("npfield_ros1/NPFieldDynamicMLP", GridMap(data, 0.1), (1.0, 1.0, 0.0), (9.0, 1.0), [])
+    assert r.success, r.message
+    assert r.min_sdf_cells > 0
+    assert r.trajectory[:, 2].max() > 3.8  # went over the wall's end
+
+
+def test_keeps_clearance_with_crossing_obstacle():
+    data = np.zeros((60, 120), np.int8)
+    data[0, :] = data[-1, :] = 100
+    walker = MovingObstacle(6.0, 3.0 - 0.3 * 12.5, math.pi / 2, 0.0, 0.3)
+    r = _episode("npfield_ros1/NPFieldDynamicMLP", GridMap(data, 0.1), (1.0, 3.0, 0.0), (11.0, 3.0), [walker])
+    assert r.success, r.message
+    assert r.min_clearance_obstacles > 0.0
+
+
+def test_forced_solver_failure_falls_back(potential):
+    mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
+    grid = GridMap(np.zeros((60, 100), np.int8), 0.1)
+    path = [[1.0, 3.0], [9.0, 3.0]]
+    u, X, info = mpc.step([1.0, 3.0, 0.0, 0.3], path, grid)
+    assert info["ok"]
+    mpc.force_failure = True
+    u, X, info = mpc.step([1.1, 3.0, 0.0, 0.3], path, grid)
+    assert info["status"] in ("solver_failed:shifted_previous", "solver_failed:braking") and not info["ok"]
+    assert np.all(np.isfinite(X)) and abs(u[0]) <= 0.5 + 1e-9
+    mpc.reset()
+    u, X, info = mpc.step([1.1, 3.0, 0.0, 0.3], path, grid)
+    assert info["status"] == "solver_failed:braking" and u[0] < 0  # no previous plan: brake
+
+
+def test_safety_check_rejects_plan_through_wall(potential):
+    data = np.zeros((60, 100), np.int8)
+    data[:, 40:44] = 100  # a wall across the whole map
+    grid = GridMap(data, 0.1)
+    # Ignore the potential so that the optimiser happily tracks a path through the wall.
+    mpc = NPFieldMPC(MPCConfig(w_obstacle=0.0, speed=0.5), potential, FOLDED)
+    u, X, info = mpc.step([2.8, 3.0, 0.0, 0.5], [[2.8, 3.0], [9.0, 3.0]], grid)
+    assert info["status"].startswith("unsafe_plan:") and not info["ok"]
+    # What is executed instead is collision-free against the exact footprint.
+    from npfield_ros1.potential import min_sdf_under_footprint, occupancy_mask, sdf_cells
+
+    m = min_sdf_under_footprint(sdf_cells(occupancy_mask(data)), 0.1, FOLDED, X[1:, :3])
+    assert (m > 0).all()
+
+
+def test_bad_mpc_input(potential):
+    from npfield_ros1.mpc import MPCError
+
+    mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
+    grid = GridMap(np.zeros((20, 20), np.int8), 0.1)
+    with pytest.raises(MPCError, match="finite"):
+        mpc.step([0.0, float("nan"), 0.0, 0.0], [[0, 0], [1, 1]], grid)
+    with pytest.raises(MPCError, match="horizon"):
+        NPFieldMPC(MPCConfig(horizon=8), potential, FOLDED)
+    with pytest.raises(Exception, match="mode"):
+        MPCConfig(mode="fast")
