@@ -18,7 +18,7 @@ APT_PACKAGES := python3-venv python3-rospy python3-rostest python3-rosbag python
 RUN := source $(WS)/devel/setup.bash && export PATH=$(VENV)/bin:$$PATH ROS_HOME=$(ROOT)/.ws/ros_home &&
 DEMO_DIR := $(ROOT)/out/demo_dataset
 
-.PHONY: setup apt venv ws demo test test-unit test-ros bench clean
+.PHONY: setup apt venv ws demo test test-unit test-ros bench train clean
 
 setup: apt venv ws
 
@@ -49,7 +49,8 @@ ws: $(WS)/.built
 demo: setup
 	$(RUN) npfield dataset generate --submaps 20 --out $(DEMO_DIR) --overwrite
 	$(RUN) npfield dataset show --data $(DEMO_DIR) --submap 0 --out $(ROOT)/out/demo_dataset.png
-	@echo "demo: dataset in $(DEMO_DIR), picture in out/demo_dataset.png"
+	$(RUN) npfield demo --planner npfield_ros1/NPFieldDynamicMLP --scenario corridor_crossing --out $(ROOT)/out/demo_episode.png
+	@echo "demo: dataset picture out/demo_dataset.png, closed-loop episode out/demo_episode.png"
 
 test: setup test-unit test-ros
 
@@ -65,6 +66,19 @@ test-ros:
 
 bench: setup
 	$(RUN) python benchmarks/bench_dataset.py
+	$(RUN) python benchmarks/bench_planners.py
+	$(RUN) python benchmarks/bench_models.py
+	$(RUN) python benchmarks/bench_closed_loop.py
+
+# Retrain the shipped weights (CPU, about 1.5 h on 2 cores): dataset, three variants, metrics.
+train: setup
+	$(RUN) npfield dataset generate --out $(ROOT)/data/npfield --overwrite --quiet
+	@for v in dynamic_mlp static_mlp gpt; do \
+	  bash -c '$(RUN) npfield train --variant '$$v' --data $(ROOT)/data/npfield --out $(ROOT)/models/work_'$$v'.pt --quiet' && \
+	  cp $(ROOT)/models/work_$$v.pt $(ROOT)/models/$$v.pt && \
+	  bash -c '$(RUN) python -c "from npfield_ros1.models.train import strip_train_state as s; s(\"$(ROOT)/models/'$$v'.pt\")"' || exit 1; \
+	done
+	$(RUN) python benchmarks/bench_models.py
 
 clean:
 	rm -rf $(WS) out

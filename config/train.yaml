@@ -20,5 +20,6 @@ common:
 static_mlp: {}
 dynamic_mlp: {}
 gpt:
+  steps: 2000               # a GPT step costs ~3x an MLP step on the CPU: fits the session budget
   queries_per_frame: 32     # 21 tokens per query: keep a step at about 1000 queries on a CPU
   lr: 0.001

@@ -102,6 +102,25 @@ def cmd_figure(args) -> int:
     return 0
 
 
+def cmd_demo(args) -> int:
+    import numpy as np
+
+    from npfield_ros1.planners import create_planner
+    from npfield_ros1.sim import run_episode
+    from npfield_ros1.sim.render import render_episode
+    from npfield_ros1.sim.scenarios import make_scenario
+
+    footprint = [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]
+    grid, start, goal, walkers = make_scenario(args.scenario, args.seed)
+    r = run_episode(create_planner(args.planner, {}), grid, start, goal, walkers, footprint, max_time=args.max_time)
+    title = "%s on %s (seed %d): %s in %.1f s, min clearance to walkers %.2f m, re-plan median %.1f ms" % (
+        args.planner, args.scenario, args.seed, r.message, r.time, r.min_clearance_obstacles,
+        1e3 * float(np.median(r.latencies)) if r.latencies else float("nan"))
+    print(title)
+    print(render_episode(grid, r, walkers, footprint, args.out, title))
+    return 0 if r.success else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="npfield", description="Dynamic Neural Potential Field tools")
     sub = p.add_subparsers(dest="command", required=True)
@@ -162,6 +181,14 @@ def build_parser() -> argparse.ArgumentParser:
     fg.add_argument("--submap", type=int)
     fg.add_argument("--footprint", type=int, default=0)
     fg.set_defaults(func=cmd_figure)
+
+    dm = sub.add_parser("demo", help="one closed-loop episode of a planner, rendered to a PNG")
+    dm.add_argument("--planner", default="npfield_ros1/NPFieldDynamicMLP")
+    dm.add_argument("--scenario", default="corridor_crossing")
+    dm.add_argument("--seed", type=int, default=0)
+    dm.add_argument("--max-time", type=float, default=60.0)
+    dm.add_argument("--out", default="out/demo_episode.png")
+    dm.set_defaults(func=cmd_demo)
 
     v = ds.add_parser("verify", help="check a dataset's files against its manifest")
     v.add_argument("--data", required=True)
