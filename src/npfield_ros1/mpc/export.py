@@ -1,0 +1,82 @@
+"""Export of NPField-DynamicMLP into a CasADi function, for MPCs that want the network
+inside their own expression graph (compiled, no PyTorch call per iteration).
+
+The graph is built once per model with the per-re-plan quantities as inputs:
+
+    J(pose (3,), ctx (hidden,), fmap (C*s*s,), obstacle (3,)) -> (H,) potentials
+
+``ctx`` is the constant part of the trunk's first layer (W_ctx @ [g, fp, obs] + b), computed
+once per re-plan by :func:`replan_inputs`; ``fmap`` the attended map features, read by a
+parametric bilinear interpolant that reproduces ``grid_sample`` (align_corners=False,
+border padding) exactly. GELU is the exact erf form, as in PyTorch.
+"""
+
+import math
+
+import casadi as ca
+import numpy as np
+import torch
+
+from npfield_ros1.models.common import obstacle_features
+from npfield_ros1.models.dynamic_mlp import DynamicMLP
+
+
+def _gelu(x):
+    return 0.5 * x * (1 + ca.erf(x / math.sqrt(2.0)))
+
+
+def _dm(t: torch.Tensor) -> ca.DM:
+    return ca.DM(t.detach().cpu().double().numpy())
+
+
+def export_dynamic_mlp(model: DynamicMLP) -> ca.Function:
+    if not isinstance(model, DynamicMLP):
+        raise TypeError("export is implemented for NPField-DynamicMLP only")
+    e = model.cfg.encoder
+    window = e.submap_size * e.resolution
+    s = (e.submap_size + 3) // 4  # the feature map's side
+    c_n, hidden = e.channels, model.cfg.hidden
+    pose, ctx = ca.MX.sym("pose", 3), ca.MX.sym("ctx", hidden)
+    fmap, obs = ca.MX.sym("fmap", c_n * s * s), ca.MX.sym("obstacle", 3)
+    x, y, th = pose[0], pose[1], pose[2]
+    # grid_sample(align_corners=False, padding=border): pixel index = x / W * s - 0.5, clamped.
+    ix = ca.fmin(ca.fmax(x / window * s - 0.5, 0), s - 1)
+    iy = ca.fmin(ca.fmax(y / window * s - 0.5, 0), s - 1)
+    axis = np.arange(s, dtype=float)
+    lut = ca.interpolant("fmap_lut", "linear", [axis, axis], c_n)
+    local = lut(ca.vertcat(ix, iy), fmap)  # (C,)
+    xn, yn = x * (2.0 / window) - 1.0, y * (2.0 / window) - 1.0
+    feats = [xn, yn, ca.sin(th), ca.cos(th)]
+    for k in range(e.fourier):
+        a = math.pi * 2 ** k
+        feats += [ca.sin(xn * a), ca.sin(yn * a), ca.cos(xn * a), ca.cos(yn * a)]
+    dx, dy = x - obs[0], y - obs[1]
+    co, so = ca.cos(obs[2]), ca.sin(obs[2])
+    rel = [co * dx + so * dy, -so * dx + co * dy, ca.sqrt(dx ** 2 + dy ** 2 + 1e-6)]
+    var_in = ca.vertcat(local, *feats, *rel)
+    lin0 = model.trunk[0][0]
+    n_ctx = e.map_embed + e.fp_embed + 4
+    h = _gelu(ctx + ca.mtimes(_dm(lin0.weight[:, n_ctx:]), var_in))
+    layers = [m for m in model.trunk[0] if isinstance(m, torch.nn.Linear)][1:]
+    for lin in layers:
+        h = _gelu(ca.mtimes(_dm(lin.weight), h) + _dm(lin.bias))
+    heads = model.heads
+    outs = []
+    for k in range(model.cfg.horizon):
+        hk = _gelu(ca.mtimes(_dm(heads.w1[k].T), h) + _dm(heads.b1[k]))
+        outs.append(1.0 / (1.0 + ca.exp(-(ca.dot(_dm(heads.w2[k]), hk) + float(heads.b2[k])))))
+    return ca.Function("npfield_dynamic_mlp", [pose, ctx, fmap, obs], [ca.vertcat(*outs)],
+                       ["pose", "ctx", "fmap", "obstacle"], ["J"])
+
+
+def replan_inputs(model: DynamicMLP, enc: dict, obstacle) -> tuple:
+    """(ctx, fmap) numeric inputs of the exported function for one encoding and obstacle."""
+    e = model.cfg.encoder
+    window = e.submap_size * e.resolution
+    ob = torch.as_tensor(np.asarray(obstacle, dtype=np.float32)).reshape(1, 3)
+    with torch.no_grad():
+        c = torch.cat([enc["g"], enc["fp"], obstacle_features(ob, window)], -1)[0]  # (n_ctx,)
+        lin0 = model.trunk[0][0]
+        ctx = lin0.weight[:, : c.shape[0]] @ c + lin0.bias
+        fmap = enc["fmap"][0].permute(1, 2, 0).reshape(-1)  # (s_y, s_x, C) flattened: C fastest
+    return ctx.double().numpy(), fmap.double().numpy()

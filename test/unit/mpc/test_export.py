@@ -1,0 +1,40 @@
+"""The CasADi export of NPField-DynamicMLP equals the PyTorch model (values and gradients)."""
+
+import numpy as np
+import casadi as ca
+import pytest
+
+from npfield_ros1.models.checkpoint import load_model
+from npfield_ros1.mpc.export import export_dynamic_mlp, replan_inputs
+
+from helpers import FOLDED, REPO
+
+
+def test_export_matches_torch_values_and_gradients():
+    model, _ = load_model(REPO / "models" / "dynamic_mlp.pt", "dynamic_mlp")
+    from npfield_ros1.models.inference import NeuralPotential
+
+    npf = NeuralPotential(model, threads=1)
+    grid = np.zeros((50, 50), np.int8)
+    grid[10:40, 32:35] = 100
+    obstacle = [1.2, 3.5, -0.7]
+    ctx_t = npf.encode(grid, FOLDED, [obstacle])
+    f = export_dynamic_mlp(model)
+    ctx, fmap = replan_inputs(model, ctx_t.enc, obstacle)
+    pose = ca.MX.sym("p", 3)
+    jac_f = ca.Function("jf", [pose], [ca.jacobian(f(pose, ctx, fmap, obstacle), pose)])
+    rng = np.random.default_rng(0)
+    poses = np.column_stack([rng.uniform(0.05, 4.95, 12), rng.uniform(0.05, 4.95, 12), rng.uniform(-3, 3, 12)])
+    poses[0, :2] = [0.05, 4.95]  # the border-padding region of grid_sample
+    vals, jac = ctx_t.potential(poses)
+    for p, v, j in zip(poses, vals, jac):
+        np.testing.assert_allclose(np.array(f(p, ctx, fmap, obstacle)).ravel(), v, atol=1e-5)
+        np.testing.assert_allclose(np.array(jac_f(p)), j, atol=1e-5)
+
+
+def test_export_rejects_other_variants():
+    from npfield_ros1.config import from_dict
+    from npfield_ros1.models import GPTConfig, build_model
+
+    with pytest.raises(TypeError, match="DynamicMLP only"):
+        export_dynamic_mlp(build_model("gpt", from_dict(GPTConfig, {"d_model": 16, "n_layer": 1, "n_head": 2})))
