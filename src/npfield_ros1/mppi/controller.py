@@ -179,6 +179,17 @@ class MPPIController:
     def reset(self):
         self.mppi.reset()
 
+    def command_arrays(self, state, ref, sdf_m, origin, resolution, obstacles, obstacle_size, circles, radius):
+        """:meth:`command` from numpy inputs (shapes as in :class:`MPPIScene`)."""
+        f32 = torch.float32
+        scene = MPPIScene(
+            ref=torch.as_tensor(ref, dtype=f32), sdf_m=torch.as_tensor(sdf_m, dtype=f32), origin=tuple(origin),
+            resolution=float(resolution), obstacles=torch.as_tensor(obstacles, dtype=f32).reshape(-1, self.cfg.horizon, 3),
+            obstacle_size=torch.as_tensor(obstacle_size, dtype=f32).reshape(-1, 2),
+            circles=torch.as_tensor(circles, dtype=f32), radius=float(radius),
+        )
+        return self.command(state, scene)
+
     def command(self, state: np.ndarray, scene: MPPIScene):
         """One MPPI cycle: returns control (a, omega) and the nominal trajectory (T, 4)."""
         self.scene = scene

@@ -22,17 +22,12 @@ class MPPIPlannerConfig:
 
 class MPPIPlanner(PathFollowerMixin, LocalPlanner):
     def __init__(self, cfg: MPPIPlannerConfig):
-        import torch
-
-        from npfield_ros1.mppi import MPPIController
+        from npfield_ros1.mppi import MPPIController  # torch stays behind this import
 
         self.cfg = cfg
         self.goal_cfg = cfg.goal
         self.ctl = MPPIController(cfg.mppi)
-        centres, r = covering_circles(validate_polygon(cfg.footprint, "mppi.footprint"), cfg.circles)
-        self._circles = torch.tensor(centres, dtype=torch.float32)
-        self._radius = r
-        self._torch = torch
+        self._circles, self._radius = covering_circles(validate_polygon(cfg.footprint, "mppi.footprint"), cfg.circles)
 
     @classmethod
     def from_config(cls, config, **_):
@@ -51,21 +46,13 @@ class MPPIPlanner(PathFollowerMixin, LocalPlanner):
 
     def compute_velocity_commands(self, state: RobotState, world: World):
         self._need_plan()
-        torch = self._torch
         m = self.cfg.mppi
         ref = reference_trajectory(self.path, (state.x, state.y), m.speed, m.dt, m.horizon)
         sdf, origin = local_clearance(world.grid, (state.x, state.y), self.cfg.window_m)
-        times = world.t + m.dt * np.arange(1, m.horizon + 1)
         obs = world.obstacles.nearest((state.x, state.y), 8)
-        poses = obs.predicted_poses(times - world.t)
+        poses = obs.predicted_poses(m.dt * np.arange(1, m.horizon + 1))
         sizes = np.array([[o.length, o.width] for o in obs.obstacles]).reshape(-1, 2)
-        from npfield_ros1.mppi import MPPIScene
-
-        scene = MPPIScene(
-            ref=torch.tensor(ref, dtype=torch.float32), sdf_m=torch.tensor(sdf, dtype=torch.float32), origin=origin,
-            resolution=world.grid.resolution, obstacles=torch.tensor(poses, dtype=torch.float32),
-            obstacle_size=torch.tensor(sizes, dtype=torch.float32), circles=self._circles, radius=self._radius,
-        )
-        u, traj = self.ctl.command(state.as_array(), scene)
+        u, traj = self.ctl.command_arrays(state.as_array(), ref, sdf, origin, world.grid.resolution, poses, sizes,
+                                          self._circles, self._radius)
         cmd = velocity_command(state, u[0], u[1], m.dt, m.limits)
         return cmd, {"status": "ok", "predicted": traj, "reference": ref, "u": u}
