@@ -1,8 +1,6 @@
 import numpy as np
 import pytest
 
-from helpers import ARM, FOLDED  # noqa: F401
-
 
 @pytest.fixture
 def rng():

@@ -1,16 +1,15 @@
 """A picture of one sub-map: occupancy, footprint, obstacle track, potentials over the horizon."""
 
-import os
-from pathlib import Path
 
 import numpy as np
 
 from npfield_ros1.dataset.errors import DatasetError
 from npfield_ros1.dataset.store import PotentialDataset
 from npfield_ros1.geometry import rectangle_polygon, transform_points
+from npfield_ros1.plotting import save_figure
 
 
-def show(data_dir, out, submap: int = 0, footprint: int = 0, direction: int = 0) -> Path:
+def show(data_dir, out, submap: int = 0, footprint: int = 0, direction: int = 0):
     """Render sub-map ``submap`` to the PNG ``out``.
 
     Panels: the sub-map with the obstacle at k = 0..H and the footprint at a free pose;
@@ -66,13 +65,4 @@ def show(data_dir, out, submap: int = 0, footprint: int = 0, direction: int = 0)
         ax.set_ylim(0, s * res)
         ax.set_xlabel("x [m]")
     axes[0].set_ylabel("y [m]")
-    out = Path(out)
-    tmp = out.parent / (".%s.partial-%d.png" % (out.stem, os.getpid()))
-    try:
-        fig.savefig(tmp, dpi=90, bbox_inches="tight")
-        os.replace(tmp, out)
-    finally:
-        plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
-    return out
+    return save_figure(fig, out, dpi=90)

@@ -152,3 +152,24 @@ def mlp(sizes, act=nn.GELU):
         if i < len(sizes) - 2:
             layers.append(act())
     return nn.Sequential(*layers)
+
+
+class PotentialModel(nn.Module):
+    """What the three variants share: the encoders' pass and the training forward.
+
+    Subclasses set ``map_enc``, ``fp_enc`` and ``decoder`` and implement ``query``.
+    """
+
+    def forward(self, grid, fp_img, poses, obstacle=None):
+        """Training pass (what DistributedDataParallel wraps): potentials and occupancy logits."""
+        enc = self.encode(grid, fp_img)
+        pred = self.query(enc, poses, obstacle)
+        return pred, self.aux_logits(enc)
+
+    def encode(self, grid, fp_img):
+        """grid (B, S, S) int8, fp_img (B, S, S) -> per-frame encoding: feature map, embeddings."""
+        fmap, g = self.map_enc(grid)
+        return {"fmap": fmap, "g": g, "fp": self.fp_enc(fp_img)}
+
+    def aux_logits(self, enc):
+        return self.decoder(enc["g"])  # (B, S, S)

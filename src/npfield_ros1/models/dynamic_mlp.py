@@ -7,7 +7,7 @@ import torch
 import torch.nn as nn
 
 from npfield_ros1.models.common import (
-    EncoderConfig, FootprintEncoder, MapEncoder, OccupancyDecoder, mlp, obstacle_features, pose_features, sample_local,
+    EncoderConfig, FootprintEncoder, PotentialModel, MapEncoder, OccupancyDecoder, mlp, obstacle_features, pose_features, sample_local,
 )
 
 
@@ -35,7 +35,7 @@ class ParallelHeads(nn.Module):
         return (h * self.w2).sum(-1) + self.b2
 
 
-class DynamicMLP(nn.Module):
+class DynamicMLP(PotentialModel):
     variant = "dynamic_mlp"
     dynamic = True  # consumes the k = 0 frame and the obstacle state
 
@@ -51,19 +51,6 @@ class DynamicMLP(nn.Module):
         n_in = e.map_embed + e.fp_embed + e.channels + 4 + 4 * e.fourier + 4 + 3
         self.trunk = nn.Sequential(mlp([n_in] + [cfg.hidden] * cfg.layers), nn.GELU())
         self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon)
-
-    def forward(self, grid, fp_img, poses, obstacle=None):
-        """Training pass (what DistributedDataParallel wraps): potentials and occupancy logits."""
-        enc = self.encode(grid, fp_img)
-        pred = self.query(enc, poses, obstacle)
-        return pred, self.aux_logits(enc)
-
-    def encode(self, grid, fp_img):
-        fmap, g = self.map_enc(grid)
-        return {"fmap": fmap, "g": g, "fp": self.fp_enc(fp_img)}
-
-    def aux_logits(self, enc):
-        return self.decoder(enc["g"])
 
     def query(self, enc, poses, obstacle):
         """poses (B, Q, 3), obstacle (B, 3) state at k = 0 -> (B, Q, H) potentials."""

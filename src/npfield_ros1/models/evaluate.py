@@ -12,6 +12,7 @@ from npfield_ros1.dataset import PotentialDataset
 from npfield_ros1.models.checkpoint import load_model
 from npfield_ros1.models.data import BatchSampler
 from npfield_ros1.potential import occupancy_mask, potential_field, sdf_cells
+from npfield_ros1.plotting import save_figure
 
 NEAR_M = 1.0  # "near" = within 1 m (of an occupied cell, or of the dynamic obstacle)
 
@@ -136,16 +137,7 @@ def comparison_figure(model_paths, data_dir, out, submap: int = None, direction:
             ax.set_xlim(0, s * res)
             ax.set_ylim(0, s * res)
             ax.set_title("%s, step %d" % (name, k))
-    out = Path(out)
-    tmp = out.parent / (".%s.partial-%d.png" % (out.stem, os.getpid()))
-    try:
-        fig.savefig(tmp, dpi=80, bbox_inches="tight")
-        os.replace(tmp, out)
-    finally:
-        plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
-    return out
+    return save_figure(fig, out, dpi=80)
 
 
 def write_json(obj, path) -> None:

@@ -16,7 +16,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from npfield_ros1.models.common import (
-    EncoderConfig, FootprintEncoder, MapEncoder, OccupancyDecoder, obstacle_features, sample_local,
+    EncoderConfig, FootprintEncoder, PotentialModel, MapEncoder, OccupancyDecoder, obstacle_features, sample_local,
 )
 
 N_CONTEXT = 11
@@ -51,7 +51,7 @@ class Block(nn.Module):
         return x + self.mlp(self.ln2(x))
 
 
-class GPT(nn.Module):
+class GPT(PotentialModel):
     variant = "gpt"
     dynamic = True
 
@@ -79,16 +79,6 @@ class GPT(nn.Module):
         self.head = nn.Linear(d, 1)
         self.decoder = OccupancyDecoder(d, e.submap_size)
         self._last_ctx = None
-
-    def forward(self, grid, fp_img, poses, obstacle=None):
-        """Training pass (what DistributedDataParallel wraps): potentials and occupancy logits."""
-        enc = self.encode(grid, fp_img)
-        pred = self.query(enc, poses, obstacle)
-        return pred, self.aux_logits(enc)
-
-    def encode(self, grid, fp_img):
-        fmap, g = self.map_enc(grid)
-        return {"fmap": fmap, "g": g, "fp": self.fp_enc(fp_img)}
 
     def _coord(self, v):  # (B, Q, 1) normalised coordinate -> (B, Q, 1 + 2*fourier)
         feats = [v]

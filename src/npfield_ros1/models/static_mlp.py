@@ -7,10 +7,9 @@ The horizon takes H frames (encoded as one batch) and H evaluations.
 from dataclasses import dataclass, field
 
 import torch
-import torch.nn as nn
 
 from npfield_ros1.models.common import (
-    EncoderConfig, FootprintEncoder, MapEncoder, OccupancyDecoder, mlp, pose_features, sample_local,
+    EncoderConfig, FootprintEncoder, PotentialModel, MapEncoder, OccupancyDecoder, mlp, pose_features, sample_local,
 )
 
 
@@ -22,7 +21,7 @@ class StaticMLPConfig:
     horizon: int = 10  # steps the inference API returns (one frame each)
 
 
-class StaticMLP(nn.Module):
+class StaticMLP(PotentialModel):
     variant = "static_mlp"
     dynamic = False  # consumes frames with the obstacle drawn, not the obstacle state
 
@@ -36,20 +35,6 @@ class StaticMLP(nn.Module):
         self.decoder = OccupancyDecoder(e.map_embed, e.submap_size)
         n_in = e.map_embed + e.fp_embed + e.channels + 4 + 4 * e.fourier
         self.head = mlp([n_in] + [cfg.hidden] * cfg.layers + [1])
-
-    def forward(self, grid, fp_img, poses, obstacle=None):
-        """Training pass (what DistributedDataParallel wraps): potentials and occupancy logits."""
-        enc = self.encode(grid, fp_img)
-        pred = self.query(enc, poses, obstacle)
-        return pred, self.aux_logits(enc)
-
-    def encode(self, grid, fp_img):
-        """grid (B, S, S) int8, fp_img (B, S, S) -> encoding of each frame."""
-        fmap, g = self.map_enc(grid)
-        return {"fmap": fmap, "g": g, "fp": self.fp_enc(fp_img)}
-
-    def aux_logits(self, enc):
-        return self.decoder(enc["g"])  # (B, S, S)
 
     def query(self, enc, poses, obstacle=None):
         """poses (B, Q, 3) [m, m, rad] on each frame's encoding -> (B, Q, 1) potentials."""

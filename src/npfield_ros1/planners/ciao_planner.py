@@ -11,11 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from npfield_ros1.config import from_dict
 from npfield_ros1.geometry import covering_circles, reference_trajectory
 from npfield_ros1.geometry.polygon import validate_polygon
 from npfield_ros1.planners.base import LocalPlanner, RobotState, World
-from npfield_ros1.planners.local_common import GoalConfig, PathFollowerMixin, local_clearance, velocity_command
+from npfield_ros1.planners.local_common import GoalConfig, PathFollowerMixin, plugin_config, local_clearance, velocity_command
 
 
 @dataclass
@@ -84,13 +83,7 @@ class CIAOStarPlanner(PathFollowerMixin, LocalPlanner):
     def from_config(cls, config, **_):
         from npfield_ros1.mpc.ciao import CIAOConfig
 
-        if isinstance(config, CIAOPlannerConfig):
-            return cls(config)
-        config = dict(config)
-        ciao = from_dict(CIAOConfig, config.pop("ciao", {}) or {}, "ciao")
-        cfg = from_dict(CIAOPlannerConfig, config, "ciao_planner")
-        cfg.ciao = ciao
-        return cls(cfg)
+        return cls(plugin_config(config, CIAOPlannerConfig, "ciao", CIAOConfig, "ciao_planner"))
 
     def on_new_plan(self):
         self._X = self._U = None

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from npfield_ros1.config import from_dict
 from npfield_ros1.geometry import validate_path
 from npfield_ros1.maps import GridMap
 from npfield_ros1.planners.base import PlannerError, RobotState, VelocityCommand
@@ -40,6 +41,18 @@ class PathFollowerMixin:
     def _need_plan(self):
         if self.path is None:
             raise PlannerError("compute_velocity_commands called before set_plan")
+
+
+def plugin_config(config, cfg_cls, inner_key: str, inner_cls, where: str):
+    """A plugin's config from a mapping: the optimiser's own section (``inner_key``) parsed
+    into ``inner_cls`` (imported by the caller, so torch/casadi load only when chosen)."""
+    if isinstance(config, cfg_cls):
+        return config
+    config = dict(config)
+    inner = from_dict(inner_cls, config.pop(inner_key, {}) or {}, inner_key)
+    cfg = from_dict(cfg_cls, config, where)
+    setattr(cfg, inner_key, inner)
+    return cfg
 
 
 def local_clearance(grid: GridMap, centre, half_size_m: float, unknown_is_occupied: bool = True):

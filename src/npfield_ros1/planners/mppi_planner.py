@@ -4,11 +4,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from npfield_ros1.config import from_dict
 from npfield_ros1.geometry import covering_circles, reference_trajectory
 from npfield_ros1.geometry.polygon import validate_polygon
 from npfield_ros1.planners.base import LocalPlanner, RobotState, World
-from npfield_ros1.planners.local_common import GoalConfig, PathFollowerMixin, local_clearance, velocity_command
+from npfield_ros1.planners.local_common import GoalConfig, PathFollowerMixin, plugin_config, local_clearance, velocity_command
 
 
 @dataclass
@@ -33,13 +32,7 @@ class MPPIPlanner(PathFollowerMixin, LocalPlanner):
     def from_config(cls, config, **_):
         from npfield_ros1.mppi import MPPIConfig
 
-        if isinstance(config, MPPIPlannerConfig):
-            return cls(config)
-        config = dict(config)
-        mppi = from_dict(MPPIConfig, config.pop("mppi", {}) or {}, "mppi")
-        cfg = from_dict(MPPIPlannerConfig, config, "mppi_planner")
-        cfg.mppi = mppi
-        return cls(cfg)
+        return cls(plugin_config(config, MPPIPlannerConfig, "mppi", MPPIConfig, "mppi_planner"))
 
     def on_new_plan(self):
         self.ctl.reset()

@@ -4,9 +4,8 @@ neural-potential MPC as local-planner plugins."""
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from npfield_ros1.config import from_dict
 from npfield_ros1.planners.base import LocalPlanner, RobotState, World
-from npfield_ros1.planners.local_common import GoalConfig, PathFollowerMixin, velocity_command
+from npfield_ros1.planners.local_common import GoalConfig, PathFollowerMixin, plugin_config, velocity_command
 
 MODELS_DIR = Path(__file__).resolve().parents[3] / "models"
 
@@ -39,13 +38,7 @@ class NPFieldPlanner(PathFollowerMixin, LocalPlanner):
     def from_config(cls, config, **_):
         from npfield_ros1.mpc import MPCConfig
 
-        if isinstance(config, NPFieldPlannerConfig):
-            return cls(config)
-        config = dict(config)
-        mpc = from_dict(MPCConfig, config.pop("mpc", {}) or {}, "mpc")
-        cfg = from_dict(NPFieldPlannerConfig, config, "npfield_planner")
-        cfg.mpc = mpc
-        return cls(cfg)
+        return cls(plugin_config(config, NPFieldPlannerConfig, "mpc", MPCConfig, "npfield_planner"))
 
     def on_new_plan(self):
         self.mpc.reset()

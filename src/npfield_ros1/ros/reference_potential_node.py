@@ -76,8 +76,9 @@ def read_config() -> ReferencePotentialConfig:
 def main():
     rospy.init_node("reference_potential")
     try:
-        node = ReferencePotentialNode(read_config())  # noqa: F841 (kept alive by its subscriber)
+        node = ReferencePotentialNode(read_config())
     except Exception as exc:  # a bad parameter: say which and exit non-zero
         rospy.logfatal("reference_potential: %s" % exc)
         raise SystemExit(2)
     rospy.spin()
+    return node

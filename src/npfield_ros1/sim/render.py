@@ -1,11 +1,10 @@
 """A picture of a closed-loop episode: map, global path, driven trajectory, walkers."""
 
-import os
-from pathlib import Path
 
 import numpy as np
 
 from npfield_ros1.geometry import rectangle_polygon, transform_points
+from npfield_ros1.plotting import save_figure
 
 
 def render_episode(grid, result, walkers, footprint, out, title=""):
@@ -35,13 +34,4 @@ def render_episode(grid, result, walkers, footprint, out, title=""):
     ax.set_ylabel("y [m]")
     if len(tr):
         ax.legend(loc="upper right")
-    out = Path(out)
-    tmp = out.parent / (".%s.partial-%d.png" % (out.stem, os.getpid()))
-    try:
-        fig.savefig(tmp, dpi=80, bbox_inches="tight")
-        os.replace(tmp, out)
-    finally:
-        plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
-    return out
+    return save_figure(fig, out, dpi=80)

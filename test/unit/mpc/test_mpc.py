@@ -1,12 +1,11 @@
 """The neural-potential MPC: dynamics, closed-loop behaviour, fallbacks, safety check."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from npfield_ros1.geometry import MovingObstacle, ObstacleSet
+from npfield_ros1.geometry import MovingObstacle
 from npfield_ros1.geometry.kinematics import exact_step, rk4_step
 from npfield_ros1.maps import GridMap
 from npfield_ros1.mpc import MPCConfig, NPFieldMPC, casadi_rk4, crop_window
