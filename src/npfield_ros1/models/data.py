@@ -45,7 +45,7 @@ class BatchSampler:
         else:
             labels, frames, obstacles = ds.get("labels", i), ds.get("frames", i), ds.get("obstacles", i)
             v0 = 1
-        obs_track = np.asarray(obstacles[d], dtype=np.float32)  # (H+1, 3)
+        obs_track = np.array(obstacles[d], dtype=np.float32)  # (H+1, 3), a writable copy for torch
         if step == "absent":  # a dynamic model's sample without a moving obstacle
             target = np.repeat(np.asarray(labels[0, f, cells, ps])[:, None], self.h, axis=1)
             dist = np.full(target.shape, np.inf, dtype=np.float32)
