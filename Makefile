@@ -13,7 +13,7 @@ APT_PACKAGES := python3-venv python3-rospy python3-rostest python3-rosbag python
   python3-visualization-msgs python3-tf2-ros python3-tf2-msgs python3-rosgraph-msgs \
   python3-genpy python3-genmsg python3-catkin-pkg python3-rospkg rosbash ros-tf2-msgs \
   ros-rosgraph-msgs libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libsensor-msgs-dev \
-  libvisualization-msgs-dev liboctomap-dev cmake g++ make
+  libvisualization-msgs-dev python3-diagnostic-msgs libdiagnostic-msgs-dev liboctomap-dev cmake g++ make
 # Run everything with the venv first on PATH so that nodes' `#!/usr/bin/env python3` is the venv's.
 RUN := source $(WS)/devel/setup.bash && export PATH=$(VENV)/bin:$$PATH ROS_HOME=$(ROOT)/.ws/ros_home &&
 DEMO_DIR := $(ROOT)/out/demo_dataset
