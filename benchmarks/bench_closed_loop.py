@@ -17,7 +17,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 
-from npfield_ros1.planners import create_planner  # noqa: E402
+from npfield_ros1.planners import create_planner, planner_config  # noqa: E402
 from npfield_ros1.sim import run_episode  # noqa: E402
 from npfield_ros1.sim.scenarios import SCENARIOS, make_scenario  # noqa: E402
 
@@ -51,7 +51,7 @@ def main():
     torch.set_num_threads(2)
     out = {}
     for name in args.planners:
-        planner = Recorder(create_planner(name, {}))
+        planner = Recorder(create_planner(name, planner_config(name, REPO / "config" / "planners.yaml")))
         episodes = []
         t0 = time.perf_counter()
         for scen in SCENARIOS:

@@ -15,6 +15,7 @@ from npfield_ros1.potential import PotentialError
 USER_ERRORS = (ConfigError, DatasetError, GeometryError, MapError, PotentialError)
 DEFAULT_DATASET_CONFIG = Path(__file__).resolve().parents[2] / "config" / "dataset.yaml"
 DEFAULT_TRAIN_CONFIG = Path(__file__).resolve().parents[2] / "config" / "train.yaml"
+DEFAULT_PLANNERS_CONFIG = Path(__file__).resolve().parents[2] / "config" / "planners.yaml"
 
 
 def _map_sources(paths):
@@ -105,14 +106,15 @@ def cmd_figure(args) -> int:
 def cmd_demo(args) -> int:
     import numpy as np
 
-    from npfield_ros1.planners import create_planner
+    from npfield_ros1.planners import create_planner, planner_config
     from npfield_ros1.sim import run_episode
     from npfield_ros1.sim.render import render_episode
     from npfield_ros1.sim.scenarios import make_scenario
 
     footprint = [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]
     grid, start, goal, walkers = make_scenario(args.scenario, args.seed)
-    r = run_episode(create_planner(args.planner, {}), grid, start, goal, walkers, footprint, max_time=args.max_time)
+    cfg = planner_config(args.planner, DEFAULT_PLANNERS_CONFIG)
+    r = run_episode(create_planner(args.planner, cfg), grid, start, goal, walkers, footprint, max_time=args.max_time)
     title = "%s on %s (seed %d): %s in %.1f s, min clearance to walkers %.2f m, re-plan median %.1f ms" % (
         args.planner, args.scenario, args.seed, r.message, r.time, r.min_clearance_obstacles,
         1e3 * float(np.median(r.latencies)) if r.latencies else float("nan"))

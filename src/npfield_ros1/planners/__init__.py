@@ -12,7 +12,7 @@ BaseGlobalPlanner / BaseLocalPlanner), resolved by name from config:
 from npfield_ros1.planners.base import (
     GlobalPlanner, LocalPlanner, PlanResult, PlannerError, RobotState, VelocityCommand, World,
 )
-from npfield_ros1.planners.registry import create_planner, known_planners, register
+from npfield_ros1.planners.registry import create_planner, known_planners, planner_config, register
 
 __all__ = ["GlobalPlanner", "LocalPlanner", "PlanResult", "PlannerError", "RobotState", "VelocityCommand", "World",
-           "create_planner", "known_planners", "register"]
+           "create_planner", "known_planners", "planner_config", "register"]

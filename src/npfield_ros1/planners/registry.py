@@ -27,6 +27,16 @@ def known_planners():
     return sorted(_REGISTRY)
 
 
+def planner_config(name: str, path) -> dict:
+    """The section for plugin ``name`` in a planners YAML (e.g. config/planners.yaml)."""
+    from npfield_ros1.config import read_yaml
+
+    data = read_yaml(path)
+    if name not in data:
+        raise PlannerError("%s: no section for planner %r" % (path, name))
+    return dict(data[name] or {})
+
+
 def create_planner(name: str, config=None, **kwargs):
     """Instantiate plugin ``name`` with ``config`` (a mapping or the plugin's config dataclass)."""
     if name not in _REGISTRY:

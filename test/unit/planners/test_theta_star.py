@@ -58,3 +58,27 @@ def test_registry_errors():
         create_planner("npfield_ros1/DWA")
     with pytest.raises(Exception, match="unknown field"):
         create_planner("npfield_ros1/ThetaStar", {"robot_widht": 0.5})
+
+
+def test_package_planners_yaml_builds_every_plugin_config():
+    from npfield_ros1.planners import planner_config
+    from npfield_ros1.planners.local_common import plugin_config
+
+    from helpers import REPO
+
+    path = REPO / "config" / "planners.yaml"
+    assert _planner(**planner_config("npfield_ros1/ThetaStar", path)).cfg.robot_width == 0.66
+    from npfield_ros1.mpc import MPCConfig
+    from npfield_ros1.mpc.ciao import CIAOConfig
+    from npfield_ros1.mppi import MPPIConfig
+    from npfield_ros1.planners.ciao_planner import CIAOPlannerConfig
+    from npfield_ros1.planners.mppi_planner import MPPIPlannerConfig
+    from npfield_ros1.planners.npfield_planner import NPFieldPlannerConfig
+
+    for name, cls, key, inner in [("npfield_ros1/NPFieldGPT", NPFieldPlannerConfig, "mpc", MPCConfig),
+                                  ("npfield_ros1/MPPI", MPPIPlannerConfig, "mppi", MPPIConfig),
+                                  ("npfield_ros1/CIAOStar", CIAOPlannerConfig, "ciao", CIAOConfig)]:
+        cfg = plugin_config(planner_config(name, path), cls, key, inner, name)
+        assert isinstance(getattr(cfg, key), inner)
+    with pytest.raises(PlannerError, match="no section"):
+        planner_config("npfield_ros1/DWA", path)

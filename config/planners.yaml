@@ -1,0 +1,29 @@
+# Planner plugins, move_base style: choose with base_global_planner / base_local_planner.
+# Each section is the plugin's config dataclass (unknown keys are errors). Units: m, s, rad.
+base_global_planner: npfield_ros1/ThetaStar
+base_local_planner: npfield_ros1/NPFieldDynamicMLP
+
+npfield_ros1/ThetaStar:
+  robot_width: 0.66            # Husky width: Theta* inflates by half of it
+
+npfield_ros1/NPFieldDynamicMLP: &npfield
+  model: ""                    # empty: the shipped models/<variant>.pt
+  threads: 2
+  control_period: 0.1
+  mpc:
+    horizon: 10
+    dt: 0.5
+    speed: 0.4
+    limits: {v_min: 0.0, v_max: 0.5, a_max: 0.5, w_max: 1.0}
+    w_obstacle: 4.0
+    mode: rti
+    rti_iterations: 2
+    qp_solver: qrqp
+npfield_ros1/NPFieldStaticMLP: *npfield
+npfield_ros1/NPFieldGPT: *npfield
+
+npfield_ros1/MPPI:
+  mppi: {samples: 1000, horizon: 20, dt: 0.25, speed: 0.4, threads: 2}
+
+npfield_ros1/CIAOStar:
+  ciao: {horizon: 15, dt: 0.3, speed: 0.4}
