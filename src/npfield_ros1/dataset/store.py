@@ -97,12 +97,12 @@ class PotentialDataset:
         """(V, F, S*S, P) float32 potentials of sub-map ``i``."""
         return dequantise(self.get("labels", i))
 
-    def stress(self, name: str, i: int) -> np.ndarray:
-        """Direction-reversal arrays of test sub-map ``i`` (labels dequantised)."""
+    def stress(self, name: str, i: int, raw: bool = False) -> np.ndarray:
+        """Direction-reversal arrays of test sub-map ``i`` (labels dequantised unless ``raw``)."""
         if i not in self._stress_row:
             raise DatasetError("sub-map %d is not in the direction-reversal stress set" % i)
         a = self._array(stress_file(name))[self._stress_row[i]]
-        return dequantise(a) if name == "labels" else a
+        return dequantise(a) if name == "labels" and not raw else a
 
     def split(self, name: str):
         if name == "stress":

@@ -10,6 +10,7 @@ import numpy as np
 import torch
 
 from npfield_ros1.dataset import PotentialDataset
+from npfield_ros1.dataset.labels import dequantise
 from npfield_ros1.geometry import Footprint, validate_polygon
 from npfield_ros1.models.common import NO_OBSTACLE
 from npfield_ros1.models.errors import ModelError
@@ -40,7 +41,7 @@ class BatchSampler:
         theta = ds.get("theta", i)[cells, ps]  # (Q,)
         poses = np.column_stack([self.xy[cells], theta]).astype(np.float32)  # (Q, 3)
         if self.stress:
-            labels, frames, obstacles = ds.stress("labels", i), ds.stress("frames", i), ds.stress("obstacles", i)
+            labels, frames, obstacles = ds.stress("labels", i, raw=True), ds.stress("frames", i), ds.stress("obstacles", i)
             v0 = 0
         else:
             labels, frames, obstacles = ds.get("labels", i), ds.get("frames", i), ds.get("obstacles", i)
@@ -50,7 +51,7 @@ class BatchSampler:
             target = np.repeat(np.asarray(labels[0, f, cells, ps])[:, None], self.h, axis=1)
             dist = np.full(target.shape, np.inf, dtype=np.float32)
             return (np.array(ds.get("submaps", i)), self.fp_images[f], poses, np.asarray(NO_OBSTACLE, np.float32),
-                    target.astype(np.float32) / 65535.0, dist)
+                    dequantise(target), dist)
         if step is None:
             vs = v0 + d * self.h + np.arange(self.h)
             target = np.asarray(labels[vs[:, None], f, cells[None, :], ps[None, :]]).T  # (Q, H)
@@ -65,7 +66,7 @@ class BatchSampler:
             grid = np.array(frames[d, step])
             centres = obs_track[step:step + 1, :2]
         dist = np.sqrt(((poses[:, None, :2] - centres[None]) ** 2).sum(-1))  # (Q, H')
-        target = target.astype(np.float32) / 65535.0
+        target = dequantise(target)
         return grid, self.fp_images[f], poses, obs_track[0], target, dist.astype(np.float32)
 
     def sample(self, frames: int, queries: int):

@@ -179,6 +179,27 @@ def test_training_reduces_error(tiny_data, tmp_path):
     assert after < 0.7 * before, (before, after)
 
 
+@pytest.mark.parametrize("dynamic", [True, False])
+def test_sampler_targets_are_the_stored_labels(tiny_data, dynamic):
+    from npfield_ros1.dataset import PotentialDataset
+    from npfield_ros1.models.data import BatchSampler
+
+    ds = PotentialDataset(tiny_data[0])
+    cells, ps = np.array([0, 77, 1234, 2499]), np.array([0, 3, 9, 5])
+    for stress in (False, True):
+        s = BatchSampler(ds, "test", dynamic, 0, stress=stress)
+        i = int(s.ids[0])
+        labels = ds.stress("labels", i) if stress else ds.labels(i)
+        v0 = 0 if stress else 1
+        if dynamic:
+            target = s.frame(i, 2, 1, cells, ps)[4]
+            want = labels[v0 + 20:v0 + 30, 1][:, cells, ps].T
+        else:
+            target = s.frame(i, 2, 1, cells, ps, step=4)[4]
+            want = labels[v0 + 23, 1][cells, ps][:, None]
+        np.testing.assert_allclose(target, want, atol=1e-7)
+
+
 def test_evaluate_and_figure(trained, tiny_data, tmp_path):
     data = tiny_data[0]
     res = [evaluate(trained[v], data, queries=20, threads=1) for v in VARIANTS]
