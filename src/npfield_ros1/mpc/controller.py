@@ -209,7 +209,12 @@ class NPFieldMPC:
         return d[:, :2], d[:, 2:]
 
     def _safety(self, X, window_grid_map: GridMap, obstacles: ObstacleSet, sdf):
-        """Exact footprint check of stages 1..N: (safe, min SDF [cells], min obstacle distance [m])."""
+        """Exact footprint check of stages 1..N against the window map and the obstacles
+        predicted at each stage's time.
+
+        Returns (safe, min SDF [cells], min obstacle distance [m], first unsafe stage index
+        into X or None).
+        """
         g = window_grid_map
         poses = X[1:, :3] - np.array([g.origin[0], g.origin[1], 0.0])
         inside = (poses[:, 0] >= 0) & (poses[:, 1] >= 0) & (poses[:, 0] < g.shape[1] * g.resolution) & (
@@ -217,14 +222,15 @@ class NPFieldMPC:
         m = np.full(len(poses), -np.inf)
         if inside.any():
             m[inside] = min_sdf_under_footprint(sdf, g.resolution, self.footprint, poses[inside])
-        d_obs = math.inf
+        d_stage = np.full(len(poses), np.inf)
         for k in range(len(poses)):
             rob = transform_points(self.footprint, X[k + 1, :3])
             for o in obstacles.obstacles:
                 p = o.pose_at((k + 1) * self.cfg.dt)
-                d_obs = min(d_obs, polygon_distance(rob, transform_points(rectangle_polygon(o.length, o.width), p)))
-        min_sdf = float(m.min())
-        return (min_sdf > self.cfg.safety_margin_cells and d_obs > 0.0), min_sdf, d_obs
+                d_stage[k] = min(d_stage[k], polygon_distance(rob, transform_points(rectangle_polygon(o.length, o.width), p)))
+        bad = (m <= self.cfg.safety_margin_cells) | (d_stage <= 0.0)
+        first = int(np.argmax(bad)) + 1 if bad.any() else None
+        return not bad.any(), float(m.min()), float(d_stage.min()), first
 
     def _braking(self, x0):
         lim, n = self.cfg.limits, self.cfg.horizon
@@ -305,18 +311,24 @@ class NPFieldMPC:
         if status == "solver_failed" or not np.all(np.isfinite(U)):
             fallback = "solver_failed"
         else:
-            safe, min_sdf, d_obs = self._safety(X, wmap, near, sdf)
+            safe, min_sdf, d_obs, first_bad = self._safety(X, wmap, near, sdf)
             if not safe:
                 fallback = "unsafe_plan"
         if fallback is not None:
-            # 1) the previous plan shifted by one cycle, if it is still safe; 2) brake.
+            # 1) the optimised plan up to its first unsafe stage, braking from there (keeps
+            #    progress while stopping short of the predicted contact); 2) the previous
+            #    plan shifted by one cycle; 3) brake now. The first that checks safe is used.
             candidates = []
+            if fallback == "unsafe_plan" and first_bad is not None and first_bad >= 3:
+                keep = first_bad - 2
+                Xk = X[keep]
+                candidates.append(("truncated", np.vstack([U[:keep], self._braking(Xk)[: n - keep]])))
             if self.prev_U is not None:
                 candidates.append(("shifted_previous", np.vstack([self.prev_U[1:], self.prev_U[-1:]])))
             candidates.append(("braking", self._braking(x0)))
             for name, Uc in candidates:
                 Xc = self._rollout(x0, Uc)
-                safe, min_sdf, d_obs = self._safety(Xc, wmap, near, sdf)
+                safe, min_sdf, d_obs, _ = self._safety(Xc, wmap, near, sdf)
                 if safe or name == "braking":
                     U, X = Uc, Xc
                     status = "%s:%s" % (fallback, name)
