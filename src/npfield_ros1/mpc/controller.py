@@ -59,6 +59,9 @@ class MPCConfig:
     window_ahead: float = 1.0  # m the window centre leads the robot
     max_obstacles: int = 3  # M nearest obstacles summed
     safety_margin_cells: float = 0.0  # required min SDF under the footprint (> this) for execution
+    check_substeps: int = 5  # map-collision samples per stage in the safety check
+    detour_offset: float = 1.0  # m: lateral shift of the reference tried when a walker blocks the plan
+    detour_iterations: int = 5  # SQP steps for a detour candidate (it starts far from the warm start)
 
     def __post_init__(self):
         if self.horizon < 1 or not self.dt > 0:
@@ -216,14 +219,21 @@ class NPFieldMPC:
         into X or None).
         """
         g = window_grid_map
-        poses = X[1:, :3] - np.array([g.origin[0], g.origin[1], 0.0])
+        # The map check also samples between stages: a 1 m footprint turning near a corner
+        # can touch it between two 0.5 s samples.
+        sub = self.cfg.check_substeps
+        t = np.linspace(0.0, 1.0, sub, endpoint=False)[1:]
+        between = X[:-1, None, :3] + t[None, :, None] * (X[1:, None, :3] - X[:-1, None, :3])  # (N, sub-1, 3)
+        dense = np.concatenate([between, X[1:, None, :3]], axis=1)  # (N, sub, 3): ends at stage k
+        poses = dense.reshape(-1, 3) - np.array([g.origin[0], g.origin[1], 0.0])
         inside = (poses[:, 0] >= 0) & (poses[:, 1] >= 0) & (poses[:, 0] < g.shape[1] * g.resolution) & (
             poses[:, 1] < g.shape[0] * g.resolution)
         m = np.full(len(poses), -np.inf)
         if inside.any():
             m[inside] = min_sdf_under_footprint(sdf, g.resolution, self.footprint, poses[inside])
-        d_stage = np.full(len(poses), np.inf)
-        for k in range(len(poses)):
+        m = m.reshape(len(X) - 1, sub).min(axis=1)  # (N,) worst sample up to each stage
+        d_stage = np.full(len(X) - 1, np.inf)
+        for k in range(len(X) - 1):
             rob = transform_points(self.footprint, X[k + 1, :3])
             for o in obstacles.obstacles:
                 p = o.pose_at((k + 1) * self.cfg.dt)
@@ -242,40 +252,14 @@ class NPFieldMPC:
             v += a * self.cfg.dt
         return U
 
-    # -- the control cycle ------------------------------------------------------------------
-    def step(self, state, reference_path, grid: GridMap, obstacles: ObstacleSet = ObstacleSet(), t: float = 0.0):
-        """state (x, y, theta, v) map frame; reference_path (K, 2) map frame; obstacles now.
-
-        Returns (u (2,), predicted trajectory (N+1, 4), info dict).
-        """
-        c, n = self.cfg, self.cfg.horizon
-        t_start = time.perf_counter()
-        x0 = np.asarray(state, dtype=np.float64)
-        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
-            raise MPCError("state must be 4 finite numbers (x, y, theta, v)")
-        path = validate_path(reference_path, "reference_path")
-        ref = reference_trajectory(path, x0[:2], c.speed, c.dt, n)
-        # Unwrap reference headings next to the robot's so the residual is continuous.
-        ref[:, 2] = x0[2] + wrap_angle(ref[:, 2] - x0[2])
-        centre = x0[:2] + c.window_ahead * np.array([math.cos(x0[2]), math.sin(x0[2])])
-        window = crop_window(grid, centre, self.pot.size, self.pot.res)
-        near = obstacles.nearest(x0[:2], c.max_obstacles)
-        obs_local = np.array([[o.x - window.origin[0], o.y - window.origin[1],
-                               math.atan2(o.vy, o.vx) if o.speed > 1e-3 else o.theta, o.speed] for o in near.obstacles])
-        obs_local = obs_local.reshape(-1, 4)
-        inside = ((obs_local[:, :2] >= 0) & (obs_local[:, :2] <= window.size_m)).all(axis=1)
-        t_crop = time.perf_counter()
-        ctx = self.pot.encode(window.grid, self.footprint, obs_local[inside])
-        t_enc = time.perf_counter()
-        # Warm start: shift the previous controls, re-simulate from the measured state.
-        if self.prev_U is not None:
-            U = np.vstack([self.prev_U[1:], self.prev_U[-1:]])
-        else:
-            U = np.zeros((n, 2))
+    def _solve(self, x0, ref, ctx, window, U, budget=None):
+        """SQP from controls ``U``: returns (U, X, stage potentials, iterations, status)."""
+        c = self.cfg
         X = self._rollout(x0, U)
         iters, status = 0, "ok"
         vals, jac = self._potential(ctx, X, window)
-        budget = c.rti_iterations if c.mode == "rti" else c.max_iterations
+        if budget is None:
+            budget = c.rti_iterations if c.mode == "rti" else c.max_iterations
         for it in range(budget):
             step = None if self.force_failure else self._qp_step(x0, X, U, ref, vals, jac)
             if step is None:
@@ -304,6 +288,39 @@ class NPFieldMPC:
         else:
             if c.mode == "converged" and budget > 0:
                 status = "not_converged"
+        return U, X, vals, iters, status
+
+    # -- the control cycle ------------------------------------------------------------------
+    def step(self, state, reference_path, grid: GridMap, obstacles: ObstacleSet = ObstacleSet(), t: float = 0.0):
+        """state (x, y, theta, v) map frame; reference_path (K, 2) map frame; obstacles now.
+
+        Returns (u (2,), predicted trajectory (N+1, 4), info dict).
+        """
+        c, n = self.cfg, self.cfg.horizon
+        t_start = time.perf_counter()
+        x0 = np.asarray(state, dtype=np.float64)
+        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+            raise MPCError("state must be 4 finite numbers (x, y, theta, v)")
+        path = validate_path(reference_path, "reference_path")
+        ref = reference_trajectory(path, x0[:2], c.speed, c.dt, n)
+        # Unwrap reference headings next to the robot's so the residual is continuous.
+        ref[:, 2] = x0[2] + wrap_angle(ref[:, 2] - x0[2])
+        centre = x0[:2] + c.window_ahead * np.array([math.cos(x0[2]), math.sin(x0[2])])
+        window = crop_window(grid, centre, self.pot.size, self.pot.res)
+        near = obstacles.nearest(x0[:2], c.max_obstacles)
+        obs_local = np.array([[o.x - window.origin[0], o.y - window.origin[1],
+                               math.atan2(o.vy, o.vx) if o.speed > 1e-3 else o.theta, o.speed] for o in near.obstacles])
+        obs_local = obs_local.reshape(-1, 4)
+        inside = ((obs_local[:, :2] >= 0) & (obs_local[:, :2] <= window.size_m)).all(axis=1)
+        t_crop = time.perf_counter()
+        ctx = self.pot.encode(window.grid, self.footprint, obs_local[inside])
+        t_enc = time.perf_counter()
+        # Warm start: shift the previous controls, re-simulate from the measured state.
+        if self.prev_U is not None:
+            U0 = np.vstack([self.prev_U[1:], self.prev_U[-1:]])
+        else:
+            U0 = np.zeros((n, 2))
+        U, X, vals, iters, status = self._solve(x0, ref, ctx, window, U0)
         t_solve = time.perf_counter()
         wmap = GridMap(window.grid, self.pot.res, tuple(window.origin))
         sdf = sdf_cells(occupancy_mask(window.grid))
@@ -312,6 +329,23 @@ class NPFieldMPC:
             fallback = "solver_failed"
         else:
             safe, min_sdf, d_obs, first_bad = self._safety(X, wmap, near, sdf)
+            if not safe and d_obs <= 0.0 and c.detour_offset > 0:
+                # Blocked by a moving obstacle: a local cost cannot pick a side when the
+                # walker comes head-on, so try the reference shifted to either side.
+                normal = np.column_stack([-np.sin(ref[:, 2]), np.cos(ref[:, 2])])
+                for side, sign in (("right", -1.0), ("left", 1.0)):
+                    ref_s = ref.copy()
+                    ramp = np.minimum(1.0, np.arange(1, n + 1) / 3.0)[:, None]  # ease into the offset
+                    ref_s[:, :2] += sign * c.detour_offset * ramp * normal
+                    Ud, Xd, vd, itd, std = self._solve(x0, ref_s, ctx, window, U, budget=c.detour_iterations)
+                    iters += itd
+                    if std == "solver_failed":
+                        continue
+                    ok_d, m_d, o_d, fb_d = self._safety(Xd, wmap, near, sdf)
+                    if ok_d:
+                        U, X, vals, safe, min_sdf, d_obs, first_bad = Ud, Xd, vd, True, m_d, o_d, None
+                        status = "ok:detour_%s" % side
+                        break
             if not safe:
                 fallback = "unsafe_plan"
         if fallback is not None:
