@@ -157,8 +157,16 @@ def mlp(sizes, act=nn.GELU):
 class PotentialModel(nn.Module):
     """What the three variants share: the encoders' pass and the training forward.
 
-    Subclasses set ``map_enc``, ``fp_enc`` and ``decoder`` and implement ``query``.
+    Subclasses set ``decoder`` and implement ``query``.
     """
+
+    def __init__(self, cfg):
+        super().__init__()
+        self.cfg = cfg
+        e = cfg.encoder
+        self.window = e.submap_size * e.resolution  # m, side of the sub-map
+        self.map_enc = MapEncoder(e)
+        self.fp_enc = FootprintEncoder(e)
 
     def forward(self, grid, fp_img, poses, obstacle=None):
         """Training pass (what DistributedDataParallel wraps): potentials and occupancy logits."""

@@ -7,7 +7,7 @@ import torch
 import torch.nn as nn
 
 from npfield_ros1.models.common import (
-    EncoderConfig, FootprintEncoder, PotentialModel, MapEncoder, OccupancyDecoder, mlp, obstacle_features, pose_features, sample_local,
+    EncoderConfig, PotentialModel, OccupancyDecoder, mlp, obstacle_features, pose_features, sample_local,
 )
 
 
@@ -40,12 +40,8 @@ class DynamicMLP(PotentialModel):
     dynamic = True  # consumes the k = 0 frame and the obstacle state
 
     def __init__(self, cfg: DynamicMLPConfig):
-        super().__init__()
-        self.cfg = cfg
+        super().__init__(cfg)
         e = cfg.encoder
-        self.window = e.submap_size * e.resolution
-        self.map_enc = MapEncoder(e)
-        self.fp_enc = FootprintEncoder(e)
         self.decoder = OccupancyDecoder(e.map_embed, e.submap_size)
         # + obstacle (4) + robot-minus-obstacle offset in the obstacle's frame and its length (3)
         n_in = e.map_embed + e.fp_embed + e.channels + 4 + 4 * e.fourier + 4 + 3

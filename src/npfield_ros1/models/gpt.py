@@ -16,7 +16,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from npfield_ros1.models.common import (
-    EncoderConfig, FootprintEncoder, PotentialModel, MapEncoder, OccupancyDecoder, obstacle_features, sample_local,
+    EncoderConfig, PotentialModel, OccupancyDecoder, obstacle_features, sample_local,
 )
 
 N_CONTEXT = 11
@@ -56,12 +56,8 @@ class GPT(PotentialModel):
     dynamic = True
 
     def __init__(self, cfg: GPTConfig):
-        super().__init__()
-        self.cfg = cfg
+        super().__init__(cfg)
         e, d = cfg.encoder, cfg.d_model
-        self.window = e.submap_size * e.resolution
-        self.map_enc = MapEncoder(e)
-        self.fp_enc = FootprintEncoder(e)
         self.tok_map = nn.Linear(e.map_embed, d)
         self.tok_local = nn.Linear(e.channels, d)
         self.tok_fp = nn.Linear(e.fp_embed, d)

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import torch
 
 from npfield_ros1.models.common import (
-    EncoderConfig, FootprintEncoder, PotentialModel, MapEncoder, OccupancyDecoder, mlp, pose_features, sample_local,
+    EncoderConfig, PotentialModel, OccupancyDecoder, mlp, pose_features, sample_local,
 )
 
 
@@ -26,12 +26,8 @@ class StaticMLP(PotentialModel):
     dynamic = False  # consumes frames with the obstacle drawn, not the obstacle state
 
     def __init__(self, cfg: StaticMLPConfig):
-        super().__init__()
-        self.cfg = cfg
+        super().__init__(cfg)
         e = cfg.encoder
-        self.window = e.submap_size * e.resolution
-        self.map_enc = MapEncoder(e)
-        self.fp_enc = FootprintEncoder(e)
         self.decoder = OccupancyDecoder(e.map_embed, e.submap_size)
         n_in = e.map_embed + e.fp_embed + e.channels + 4 + 4 * e.fourier
         self.head = mlp([n_in] + [cfg.hidden] * cfg.layers + [1])
