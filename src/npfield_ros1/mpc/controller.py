@@ -26,7 +26,7 @@ import numpy as np
 
 from npfield_ros1.config import ConfigError
 from npfield_ros1.geometry import ObstacleSet, rectangle_polygon, reference_trajectory, transform_points, validate_path
-from npfield_ros1.geometry.kinematics import DiffDriveLimits, rk4_step
+from npfield_ros1.geometry.kinematics import DiffDriveLimits
 from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.geometry.polygon import polygon_distance, validate_polygon
 from npfield_ros1.maps import GridMap, resample
@@ -115,6 +115,7 @@ class NPFieldMPC:
         x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
         fx = self.F(x, u)
         self.lin = ca.Function("lin", [x, u], [fx, ca.jacobian(fx, x), ca.jacobian(fx, u)]).map(n)
+        self.sim = self.F.mapaccum("sim", n)  # one call simulates all N stages
         nv = 6 * n  # w = [u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N]
         self.nv = nv
         self.qp = ca.conic("mpc_qp", cfg.qp_solver, {"h": ca.Sparsity.dense(nv, nv), "a": ca.Sparsity.dense(4 * n, nv)},
@@ -125,10 +126,9 @@ class NPFieldMPC:
 
     # -- helpers --------------------------------------------------------------------------
     def _rollout(self, x0, U):
-        X = [np.asarray(x0, float)]
-        for k in range(len(U)):
-            X.append(rk4_step(X[-1], U[k], self.cfg.dt))
-        return np.array(X)
+        """(N+1, 4) states from x0 under controls U (N, 2): the same RK4 as the QP's model."""
+        xs = np.array(self.sim(np.asarray(x0, float), np.asarray(U, float).T))  # (4, N)
+        return np.vstack([np.asarray(x0, float)[None], xs.T])
 
     def _weights(self):
         c = self.cfg
