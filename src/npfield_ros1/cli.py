@@ -3,6 +3,7 @@
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -79,7 +80,7 @@ def cmd_train(args) -> int:
         cfg.steps = args.steps
     metrics = train(args.variant, args.data, args.out, cfg, model_over, device=args.device,
                     resume=not args.no_resume, progress=not args.quiet)
-    if args.strip and int(__import__("os").environ.get("RANK", "0")) == 0:
+    if args.strip and int(os.environ.get("RANK", "0")) == 0:
         strip_train_state(args.out)
     print(json.dumps(metrics))
     return 0

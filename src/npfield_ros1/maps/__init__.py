@@ -6,13 +6,14 @@ position of the lower-left corner of cell (0, 0).
 """
 
 from npfield_ros1.maps.errors import MapError
-from npfield_ros1.maps.gridmap import GridMap, resample
+from npfield_ros1.maps.gridmap import GridMap, crop_cells, resample
 from npfield_ros1.maps.generators import city_map, office_map
 from npfield_ros1.maps.importers import load_image_map, load_map_server, load_movingai, load_map
 
 __all__ = [
     "MapError",
     "GridMap",
+    "crop_cells",
     "resample",
     "city_map",
     "office_map",

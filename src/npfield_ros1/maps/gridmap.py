@@ -42,6 +42,18 @@ class GridMap:
         return bool(np.any((self.data >= 0) & (self.data < 50)))
 
 
+def crop_cells(gmap: GridMap, r0: int, c0: int, rows: int, cols: int, fill: int = OCCUPIED) -> GridMap:
+    """The ``rows`` x ``cols`` window whose lower-left cell is (r0, c0) of ``gmap``; cells
+    outside the map get ``fill`` (occupied: a planner must not drive where it cannot see)."""
+    out = np.full((rows, cols), fill, dtype=np.int8)
+    h, w = gmap.shape
+    rs, re, cs, ce = max(0, r0), min(h, r0 + rows), max(0, c0), min(w, c0 + cols)
+    if rs < re and cs < ce:
+        out[rs - r0:re - r0, cs - c0:ce - c0] = gmap.data[rs:re, cs:ce]
+    res = gmap.resolution
+    return GridMap(out, res, (gmap.origin[0] + c0 * res, gmap.origin[1] + r0 * res), gmap.name)
+
+
 def resample(gmap: GridMap, resolution: float) -> GridMap:
     """Resample to ``resolution`` keeping the metric extent.
 

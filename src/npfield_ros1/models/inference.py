@@ -37,6 +37,11 @@ class NeuralPotential:
         self.window = self.size * self.res
         self.horizon = model.cfg.horizon
         self.meta = meta or {}
+        # The dataset's renderer draws obstacles into frames; its config is built once here
+        # rather than on every encode (a per-re-plan path).
+        from npfield_ros1.dataset.config import DatasetConfig
+
+        self._render_cfg = DatasetConfig(submap_size=self.size, resolution=self.res, obstacle=obstacle)
         for p in self.model.parameters():
             p.requires_grad_(False)
 
@@ -91,10 +96,9 @@ class NeuralPotential:
         return a[order[: self.max_obstacles]]
 
     def _render(self, submap, obstacles, k: int) -> np.ndarray:
-        from npfield_ros1.dataset.config import DatasetConfig
         from npfield_ros1.dataset.sampling import obstacle_cells
 
-        cfg = DatasetConfig(submap_size=self.size, resolution=self.res, obstacle=self.obstacle)
+        cfg = self._render_cfg
         out = submap.copy()
         t = k * self.obstacle.dt
         for x, y, th, v in obstacles:

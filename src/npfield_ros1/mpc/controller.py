@@ -29,7 +29,7 @@ from npfield_ros1.geometry import ObstacleSet, rectangle_polygon, reference_traj
 from npfield_ros1.geometry.kinematics import DiffDriveLimits
 from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.geometry.polygon import polygon_distance, validate_polygon
-from npfield_ros1.maps import GridMap, resample
+from npfield_ros1.maps import GridMap, crop_cells, resample
 from npfield_ros1.mpc.dynamics import casadi_rk4
 from npfield_ros1.potential import min_sdf_under_footprint, occupancy_mask, sdf_cells
 
@@ -92,13 +92,8 @@ def crop_window(gmap: GridMap, centre_xy, size: int, resolution: float) -> Local
         gmap = resample(gmap, resolution)
     c0 = int(round((centre_xy[0] - gmap.origin[0]) / resolution)) - size // 2
     r0 = int(round((centre_xy[1] - gmap.origin[1]) / resolution)) - size // 2
-    out = np.full((size, size), 100, np.int8)
-    h, w = gmap.shape
-    rs, re, cs, ce = max(0, r0), min(h, r0 + size), max(0, c0), min(w, c0 + size)
-    if rs < re and cs < ce:
-        out[rs - r0:re - r0, cs - c0:ce - c0] = gmap.data[rs:re, cs:ce]
-    origin = np.array([gmap.origin[0] + c0 * resolution, gmap.origin[1] + r0 * resolution])
-    return LocalWindow(out, origin, size * resolution)
+    win = crop_cells(gmap, r0, c0, size, size)
+    return LocalWindow(win.data, np.array(win.origin), size * resolution)
 
 
 class NPFieldMPC:

@@ -7,7 +7,7 @@ import numpy as np
 
 from npfield_ros1.config import from_dict
 from npfield_ros1.geometry import validate_path
-from npfield_ros1.maps import GridMap
+from npfield_ros1.maps import GridMap, crop_cells
 from npfield_ros1.planners.base import PlannerError, RobotState, VelocityCommand
 from npfield_ros1.potential import occupancy_mask, sdf_cells
 
@@ -62,14 +62,9 @@ def local_clearance(grid: GridMap, centre, half_size_m: float, unknown_is_occupi
     n = int(math.ceil(2 * half_size_m / res))
     c0 = int(math.floor((centre[0] - half_size_m - grid.origin[0]) / res))
     r0 = int(math.floor((centre[1] - half_size_m - grid.origin[1]) / res))
-    window = np.full((n, n), 100, dtype=np.int8)
-    h, w = grid.shape
-    rs, re = max(0, r0), min(h, r0 + n)
-    cs, ce = max(0, c0), min(w, c0 + n)
-    if rs < re and cs < ce:
-        window[rs - r0:re - r0, cs - c0:ce - c0] = grid.data[rs:re, cs:ce]
-    sdf = sdf_cells(occupancy_mask(window, unknown_is_occupied)).astype(np.float64) * res
-    origin = (grid.origin[0] + c0 * res, grid.origin[1] + r0 * res)
+    window = crop_cells(grid, r0, c0, n, n)
+    sdf = sdf_cells(occupancy_mask(window.data, unknown_is_occupied)).astype(np.float64) * res
+    origin = window.origin
     return np.where(np.isfinite(sdf), sdf, 1e3), origin
 
 

@@ -113,9 +113,10 @@ class ThetaStarPlanner(GlobalPlanner):
     def from_config(cls, config, **_):
         return cls(config if isinstance(config, ThetaStarConfig) else from_dict(ThetaStarConfig, config, "theta_star"))
 
-    def inflated(self, grid: GridMap) -> np.ndarray:
+    def inflated(self, grid: GridMap, occ=None) -> np.ndarray:
         """(H, W) bool: cells where the robot's circle would touch an obstacle."""
-        occ = occupancy_mask(grid.data, self.cfg.unknown_is_occupied)
+        if occ is None:
+            occ = occupancy_mask(grid.data, self.cfg.unknown_is_occupied)
         clearance_m = sdf_cells(occ) * grid.resolution  # to the nearest occupied cell's border
         return clearance_m < 0.5 * self.cfg.robot_width
 
@@ -134,8 +135,8 @@ class ThetaStarPlanner(GlobalPlanner):
         s, g = self._cell(grid, start, "start"), self._cell(grid, goal, "goal")
         if s is None or g is None:
             return PlanResult(False, message="%s lies outside the map" % ("start" if s is None else "goal"))
-        blocked = self.inflated(grid)
         occ = occupancy_mask(grid.data, self.cfg.unknown_is_occupied)
+        blocked = self.inflated(grid, occ)
         if occ[g]:
             return PlanResult(False, message="goal lies in an obstacle")
         if blocked[g]:

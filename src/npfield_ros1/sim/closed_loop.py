@@ -40,7 +40,6 @@ def run_episode(local_planner, grid: GridMap, start, goal, obstacles: List[Movin
         global_path = plan.path
     local_planner.set_plan(global_path)
     sdf = sdf_cells(occupancy_mask(grid.data))
-    rect = rectangle_polygon(0.7, 0.5)
     s = np.array([start[0], start[1], start[2], 0.0])
     w_prev = 0.0
     traj, lat = [], []
@@ -57,8 +56,8 @@ def run_episode(local_planner, grid: GridMap, start, goal, obstacles: List[Movin
         min_sdf = min(min_sdf, m)
         robot_poly = transform_points(poly, s[:3])
         for o in now.obstacles:
-            r = rectangle_polygon(o.length, o.width) if (o.length, o.width) != (0.7, 0.5) else rect
-            min_obs = min(min_obs, polygon_distance(robot_poly, transform_points(r, (o.x, o.y, o.theta))))
+            walker = transform_points(rectangle_polygon(o.length, o.width), (o.x, o.y, o.theta))
+            min_obs = min(min_obs, polygon_distance(robot_poly, walker))
         if m < 0 or min_obs <= 0.0:
             collided = True
             if stop_on_collision:
