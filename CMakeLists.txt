@@ -1,16 +1,23 @@
 cmake_minimum_required(VERSION 3.10)
 project(npfield_ros1)
 
-find_package(catkin REQUIRED COMPONENTS rospy std_msgs nav_msgs geometry_msgs sensor_msgs diagnostic_msgs)
+find_package(catkin REQUIRED COMPONENTS rospy std_msgs nav_msgs geometry_msgs sensor_msgs diagnostic_msgs
+  visualization_msgs message_generation)
 
 # The Python package lives in src/npfield_ros1 (see setup.py).
 catkin_python_setup()
 
-catkin_package(CATKIN_DEPENDS rospy std_msgs nav_msgs geometry_msgs sensor_msgs diagnostic_msgs)
+add_message_files(FILES DynamicObstacle.msg DynamicObstacleArray.msg)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
+catkin_package(CATKIN_DEPENDS rospy std_msgs nav_msgs geometry_msgs sensor_msgs diagnostic_msgs
+  visualization_msgs message_runtime)
 
 catkin_install_python(PROGRAMS
   nodes/reference_potential
   nodes/husky_shim
+  nodes/husky_sim
+  nodes/obstacle_tracker
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -19,4 +26,6 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest(test/rostest/reference_potential.test)
   add_rostest(test/rostest/husky_shim.test)
+  add_rostest(test/rostest/sim_cartographer.test)
+  add_rostest(test/rostest/sim_rtabmap.test)
 endif()

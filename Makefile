@@ -37,7 +37,7 @@ $(VENV)/.stamp: requirements.txt setup.py
 
 venv: $(VENV)/.stamp
 
-$(WS)/.built: CMakeLists.txt package.xml setup.py $(VENV)/.stamp
+$(WS)/.built: CMakeLists.txt package.xml setup.py $(wildcard msg/*.msg) $(VENV)/.stamp
 	mkdir -p $(WS)/src
 	ln -sfn $(ROOT) $(WS)/src/npfield_ros1
 	cd $(WS) && catkin_make -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_ENABLE_TESTING=ON > $(WS)/catkin_make.log 2>&1 \

@@ -2,7 +2,6 @@
 """rostest: the reference_potential node publishes the exact footprint potential of /map
 and survives malformed maps."""
 
-import threading
 import unittest
 
 import numpy as np
@@ -15,30 +14,7 @@ from npfield_ros1.geometry import load_footprints
 from npfield_ros1.potential import footprint_potential
 from npfield_ros1.ros.conversions import msg_from_grid
 from npfield_ros1.ros.reference_potential_node import DEFAULT_FOOTPRINTS
-
-
-class Latest:
-    def __init__(self, topic, typ):
-        self.cond = threading.Condition()
-        self.msgs = []
-        rospy.Subscriber(topic, typ, self._cb)
-
-    def _cb(self, m):
-        with self.cond:
-            self.msgs.append(m)
-            self.cond.notify_all()
-
-    def wait(self, pred, timeout=10.0):
-        end = rospy.get_time() + timeout
-        with self.cond:
-            while not rospy.is_shutdown():
-                for m in reversed(self.msgs):
-                    if pred(m):
-                        return m
-                left = end - rospy.get_time()
-                if left <= 0:
-                    return None
-                self.cond.wait(min(left, 0.2))
+from ros_helpers import Latest
 
 
 class TestReferencePotential(unittest.TestCase):

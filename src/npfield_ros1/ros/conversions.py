@@ -1,11 +1,15 @@
-"""nav_msgs/OccupancyGrid <-> npfield_ros1.maps.GridMap, with validation."""
+"""Messages <-> numpy and core dataclasses, with validation: OccupancyGrid <-> GridMap,
+LaserScan -> angles and ranges, boxes -> DynamicObstacle, yaw <-> quaternion."""
 
 import math
 
 import numpy as np
+from geometry_msgs.msg import Point32, Quaternion
 from nav_msgs.msg import OccupancyGrid
+from sensor_msgs.msg import LaserScan
 
 from npfield_ros1.maps import GridMap
+from npfield_ros1.msg import DynamicObstacle
 from npfield_ros1.ros.errors import RosInterfaceError
 
 
@@ -46,3 +50,55 @@ def msg_from_grid(values: np.ndarray, resolution: float, origin, frame_id: str, 
     msg.info.origin.orientation.w = 1.0
     msg.data = np.asarray(values, dtype=np.int8).ravel().tolist()
     return msg
+
+
+def quaternion_from_yaw(yaw: float) -> Quaternion:
+    return Quaternion(0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+
+
+def yaw_from_quaternion(q, where: str = "orientation") -> float:
+    vals = (q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(v) for v in vals) or sum(v * v for v in vals) < 1e-12:
+        raise RosInterfaceError("%s: quaternion is not finite or has zero norm" % where)
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def obstacle_msg(obstacle_id: int, x: float, y: float, yaw: float, vx: float, vy: float, length: float,
+                 width: float, header, covariance=None) -> DynamicObstacle:
+    """A box obstacle (centre, yaw of the length axis, velocity in the header's frame)."""
+    m = DynamicObstacle()
+    m.header = header
+    m.id = int(obstacle_id)
+    c, s = math.cos(yaw), math.sin(yaw)
+    hl, hw = 0.5 * length, 0.5 * width
+    m.polygon.points = [Point32(x + c * px - s * py, y + s * px + c * py, 0.0)
+                        for px, py in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
+    m.radius = math.hypot(hl, hw)
+    m.orientation = quaternion_from_yaw(yaw)
+    m.velocities.twist.linear.x, m.velocities.twist.linear.y = vx, vy
+    if covariance is not None:
+        cov = [0.0] * 36
+        cov[0], cov[1], cov[6], cov[7] = (float(covariance[0, 0]), float(covariance[0, 1]),
+                                          float(covariance[1, 0]), float(covariance[1, 1]))
+        m.velocities.covariance = cov
+    m.length, m.width = float(length), float(width)
+    return m
+
+
+def scan_from_msg(msg: LaserScan, topic: str = "scan"):
+    """Validate a LaserScan; returns (angles (B,) [rad, laser frame], ranges (B,) [m] with
+    beams outside [range_min, range_max] or non-finite set to NaN). Raises
+    RosInterfaceError naming ``topic`` for a scan that cannot be interpreted."""
+    if not msg.header.frame_id:
+        raise RosInterfaceError("%s: empty header.frame_id" % topic)
+    head = (msg.angle_min, msg.angle_max, msg.angle_increment, msg.range_min, msg.range_max)
+    if not all(math.isfinite(v) for v in head) or msg.angle_increment == 0:
+        raise RosInterfaceError("%s: angle_min/max/increment and range_min/max must be finite, increment non-zero" % topic)
+    n = len(msg.ranges)
+    expected = int(round((msg.angle_max - msg.angle_min) / msg.angle_increment)) + 1
+    if n == 0 or abs(n - expected) > 1:
+        raise RosInterfaceError("%s: %d ranges, but the angles give %d beams" % (topic, n, expected))
+    ranges = np.asarray(msg.ranges, dtype=np.float64)
+    angles = msg.angle_min + msg.angle_increment * np.arange(n)
+    ok = np.isfinite(ranges) & (ranges >= msg.range_min) & (ranges <= msg.range_max)
+    return angles, np.where(ok, ranges, np.nan)

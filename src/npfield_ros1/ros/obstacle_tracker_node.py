@@ -1,0 +1,151 @@
+"""obstacle_tracker node: walkers from the laser.
+
+In: ``front/scan`` (sensor_msgs/LaserScan), ``map`` (nav_msgs/OccupancyGrid, the static map
+that explains returns; remap to ``rtabmap/grid_map`` with RTAB-Map), TF from the scan's
+frame to ``~map_frame``.
+Out: ``obstacles`` (npfield_ros1/DynamicObstacleArray, map frame), ``~markers``
+(visualization_msgs/MarkerArray: boxes, velocity arrows, ids), ``~rejected``
+(std_msgs/UInt32, latched: malformed scans or maps and scans without a transform).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import rospy
+import tf2_ros
+from geometry_msgs.msg import Point
+from nav_msgs.msg import OccupancyGrid
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import ColorRGBA, UInt32
+from visualization_msgs.msg import Marker, MarkerArray
+
+from npfield_ros1.config import ConfigError, from_dict
+from npfield_ros1.maps import MapError
+from npfield_ros1.msg import DynamicObstacleArray
+from npfield_ros1.ros.conversions import grid_from_msg, obstacle_msg, quaternion_from_yaw, scan_from_msg, yaw_from_quaternion
+from npfield_ros1.ros.errors import RosInterfaceError
+from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError
+
+
+@dataclass
+class TrackerNodeConfig:
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    map_frame: str = "map"  # frame of the output and of the static map
+    transform_timeout: float = 0.1  # s to wait for the scan's transform (one scan period)
+    require_map: bool = True  # without a static map every return would start a track
+
+    def __post_init__(self):
+        if not self.map_frame or not self.transform_timeout >= 0:
+            raise ConfigError("~map_frame must be set and ~transform_timeout >= 0")
+
+
+class ObstacleTrackerNode:
+    def __init__(self, cfg: TrackerNodeConfig):
+        self.cfg = cfg
+        self.tracker = ObstacleTracker(cfg.tracker)
+        self.rejected = 0
+        self.buffer = tf2_ros.Buffer(rospy.Duration(10.0))
+        self.listener = tf2_ros.TransformListener(self.buffer)
+        self.pub = rospy.Publisher("obstacles", DynamicObstacleArray, queue_size=2)
+        self.pub_markers = rospy.Publisher("~markers", MarkerArray, queue_size=2)
+        self.pub_rejected = rospy.Publisher("~rejected", UInt32, queue_size=1, latch=True)
+        self.pub_rejected.publish(UInt32(0))
+        self.sub_map = rospy.Subscriber("map", OccupancyGrid, self.on_map, queue_size=1)
+        self.sub_scan = rospy.Subscriber("front/scan", LaserScan, self.on_scan, queue_size=1)
+        self._last_ids = set()
+
+    def _reject(self, what: str, exc) -> None:
+        self.rejected += 1
+        self.pub_rejected.publish(UInt32(self.rejected))
+        rospy.logwarn_throttle(5.0, "obstacle_tracker: rejected %s (%d so far): %s" % (what, self.rejected, exc))
+
+    def on_map(self, msg: OccupancyGrid):
+        try:
+            if msg.header.frame_id and msg.header.frame_id != self.cfg.map_frame:
+                raise RosInterfaceError("%s: frame %r, expected %r" % (self.sub_map.resolved_name, msg.header.frame_id,
+                                                                        self.cfg.map_frame))
+            self.tracker.set_static_map(grid_from_msg(msg, self.sub_map.resolved_name))
+        except (RosInterfaceError, MapError) as exc:
+            self._reject("map", exc)
+
+    def on_scan(self, msg: LaserScan):
+        topic = self.sub_scan.resolved_name
+        try:
+            angles, ranges = scan_from_msg(msg, topic)
+            tf = self.buffer.lookup_transform(self.cfg.map_frame, msg.header.frame_id, msg.header.stamp,
+                                              rospy.Duration(self.cfg.transform_timeout))
+            tr = tf.transform.translation
+            yaw = yaw_from_quaternion(tf.transform.rotation, "%s -> %s" % (self.cfg.map_frame, msg.header.frame_id))
+            if not all(math.isfinite(v) for v in (tr.x, tr.y)):
+                raise RosInterfaceError("transform %s -> %s is not finite" % (self.cfg.map_frame, msg.header.frame_id))
+        except (RosInterfaceError, tf2_ros.TransformException) as exc:
+            self._reject("scan on %s" % topic, exc)
+            return
+        if self.cfg.require_map and not self.tracker.has_map:
+            rospy.logwarn_throttle(5.0, "obstacle_tracker: waiting for a map on %s" % self.sub_map.resolved_name)
+            return
+        ok = np.isfinite(ranges)  # NaN beams (no or invalid return, REP 117) carry no point
+        a = angles[ok] + yaw
+        pts = np.column_stack([tr.x + ranges[ok] * np.cos(a), tr.y + ranges[ok] * np.sin(a)])
+        try:
+            tracks = self.tracker.update(pts, (tr.x, tr.y), msg.header.stamp.to_sec())
+        except TrackingError as exc:
+            self._reject("scan on %s" % topic, exc)
+            if "backwards" in str(exc):  # a rosbag loop or a sim restart: start over
+                self.tracker = ObstacleTracker(self.cfg.tracker)
+            return
+        self.publish(tracks, msg.header.stamp)
+
+    def publish(self, tracks, stamp):
+        arr = DynamicObstacleArray()
+        arr.header.stamp, arr.header.frame_id = stamp, self.cfg.map_frame
+        arr.obstacles = [obstacle_msg(t.id, t.x, t.y, t.heading, t.vx, t.vy, t.length, t.width, arr.header,
+                                      t.covariance[2:, 2:]) for t in tracks]
+        self.pub.publish(arr)
+        markers = MarkerArray()
+        ids = set()
+        for t in tracks:
+            ids.add(t.id)
+            box = Marker(header=arr.header, ns="tracks", id=t.id, type=Marker.CUBE, action=Marker.ADD)
+            box.pose.position.x, box.pose.position.y, box.pose.position.z = t.x, t.y, 0.85
+            box.pose.orientation = quaternion_from_yaw(t.heading)
+            box.scale.x, box.scale.y, box.scale.z = t.length, t.width, 1.7
+            box.color = ColorRGBA(0.9, 0.4, 0.1, 0.6)
+            box.lifetime = rospy.Duration(0.5)
+            arrow = Marker(header=arr.header, ns="velocity", id=t.id, type=Marker.ARROW, action=Marker.ADD)
+            arrow.points = [Point(t.x, t.y, 1.8), Point(t.x + t.vx, t.y + t.vy, 1.8)]
+            arrow.pose.orientation.w = 1.0
+            arrow.scale.x, arrow.scale.y, arrow.scale.z = 0.05, 0.1, 0.1
+            arrow.color = ColorRGBA(0.1, 0.3, 0.9, 0.9)
+            arrow.lifetime = rospy.Duration(0.5)
+            text = Marker(header=arr.header, ns="ids", id=t.id, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD)
+            text.pose.position.x, text.pose.position.y, text.pose.position.z = t.x, t.y, 2.0
+            text.pose.orientation.w = 1.0
+            text.scale.z = 0.3
+            text.color = ColorRGBA(1.0, 1.0, 1.0, 1.0)
+            text.text = "%d  %.2f m/s" % (t.id, t.speed)
+            text.lifetime = rospy.Duration(0.5)
+            markers.markers += [box, arrow, text]
+        for gone in self._last_ids - ids:
+            for ns in ("tracks", "velocity", "ids"):
+                markers.markers.append(Marker(header=arr.header, ns=ns, id=gone, action=Marker.DELETE))
+        self._last_ids = ids
+        self.pub_markers.publish(markers)
+
+
+def read_config() -> TrackerNodeConfig:
+    params = rospy.get_param("~", {})
+    params = {k: v for k, v in params.items() if k in TrackerNodeConfig.__dataclass_fields__}
+    return from_dict(TrackerNodeConfig, params, rospy.get_name())
+
+
+def main():
+    rospy.init_node("obstacle_tracker")
+    try:
+        node = ObstacleTrackerNode(read_config())
+    except Exception as exc:
+        rospy.logfatal("obstacle_tracker: %s" % exc)
+        raise SystemExit(2)
+    rospy.spin()
+    return node

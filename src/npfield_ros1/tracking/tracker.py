@@ -1,0 +1,305 @@
+"""Multi-target tracker for walkers seen by a 2D laser.
+
+Pipeline per scan (all positions in the map frame [m], times [s]):
+
+1. Drop points within ``static_margin`` of a static cell of the map (the map explains them).
+2. Cluster the rest (points closer than ``cluster_distance`` join, via a k-d tree and
+   connected components); keep clusters of at least ``min_points`` and at most
+   ``max_cluster_size`` across.
+3. A laser sees only the near faces of a box, so a cluster's centroid lies in front of the
+   box centre; the centre is recovered from the box model (the track's heading and the
+   configured length x width).
+4. Constant-velocity Kalman filter per track (filterpy), predicted to the scan time;
+   clusters assigned to tracks by ``scipy.optimize.linear_sum_assignment`` on distance
+   with a gate; a cluster that covers two tracks (a crossing) is split between them.
+5. Unassigned clusters start tentative tracks, confirmed after ``confirm_hits`` updates;
+   tracks without an update for ``max_coast`` seconds are deleted.
+"""
+
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import cv2
+import numpy as np
+from filterpy.common import Q_discrete_white_noise
+from filterpy.kalman import KalmanFilter
+from scipy.optimize import linear_sum_assignment
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from npfield_ros1.config import ConfigError
+from npfield_ros1.maps import GridMap
+
+
+class TrackingError(ValueError):
+    """Bad input to the tracker (the message names what)."""
+
+
+@dataclass
+class TrackerConfig:
+    static_margin: float = 0.2  # m: points this close to a static cell belong to the map (laser noise + map cell + localisation error)
+    occupied_threshold: int = 65  # map value counted as static (map_server's occupied_thresh 0.65)
+    unknown_is_static: bool = True  # returns from never-mapped space are not walkers (clutter outside the map)
+    cluster_distance: float = 0.25  # m between neighbouring points of one object (beams 0.5 deg apart at 10 m are 0.09 m apart)
+    min_points: int = 3  # fewer returns are noise
+    max_cluster_size: float = 1.6  # m across; larger clusters are unmapped structure (two walkers side by side still fit)
+    length: float = 0.7  # m, box of a walker along its heading (the simulator's default walker)
+    width: float = 0.5  # m across
+    gate: float = 0.8  # m between a track's prediction and a cluster centre: one walker moves < 0.2 m per scan
+    accel_noise: float = 1.0  # m/s^2 std of the white-acceleration process noise (walkers start, stop and turn)
+    measurement_noise: float = 0.05  # m std of a cluster centre
+    initial_speed_std: float = 1.0  # m/s: a new track may move at walking speed in any direction
+    confirm_hits: int = 3  # updates before a track is published
+    max_coast: float = 1.5  # s without an update before a track is dropped (covers a crossing's occlusion)
+    gate_growth: float = 0.5  # m/s: a coasting track's gate widens by this per second unseen
+    min_heading_speed: float = 0.15  # m/s; slower tracks keep their last heading
+
+    def __post_init__(self):
+        pos = ("static_margin", "cluster_distance", "max_cluster_size", "length", "width", "gate", "accel_noise",
+               "measurement_noise", "initial_speed_std", "max_coast")
+        for name in pos:
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ConfigError("tracker.%s must be positive, got %r" % (name, v))
+        if self.min_points < 1 or self.confirm_hits < 1 or not 0 <= self.occupied_threshold <= 100:
+            raise ConfigError("tracker: min_points and confirm_hits >= 1, occupied_threshold in 0..100")
+
+
+@dataclass
+class Track:
+    id: int
+    x: float  # m, box centre, map frame
+    y: float
+    vx: float  # m/s
+    vy: float
+    heading: float  # rad, of the length axis
+    length: float
+    width: float
+    covariance: np.ndarray  # (4, 4) of (x, y, vx, vy)
+    hits: int
+    age: float  # s since birth
+    confirmed: bool
+
+    @property
+    def speed(self) -> float:
+        return math.hypot(self.vx, self.vy)
+
+
+def visible_offset(length: float, width: float, heading: float, view: np.ndarray) -> np.ndarray:
+    """(2,) expected centroid of the laser points on a box, relative to its centre, in the
+    map frame, for a box seen along the unit direction ``view`` (sensor to box).
+
+    The beams land uniformly across the box's projected width, so each visible face
+    contributes its midpoint weighted by its length times |cos| of its incidence.
+    """
+    c, s = math.cos(heading), math.sin(heading)
+    d = np.array([c * view[0] + s * view[1], -s * view[0] + c * view[1]])  # view in the box frame
+    hl, hw = 0.5 * length, 0.5 * width
+    faces = ((np.array([1.0, 0.0]), np.array([hl, 0.0]), width), (np.array([-1.0, 0.0]), np.array([-hl, 0.0]), width),
+             (np.array([0.0, 1.0]), np.array([0.0, hw]), length), (np.array([0.0, -1.0]), np.array([0.0, -hw]), length))
+    num, den = np.zeros(2), 0.0
+    for n, mid, ln in faces:
+        cos_in = float(n @ d)
+        if cos_in < 0:
+            w = ln * -cos_in
+            num += w * mid
+            den += w
+    off = num / den if den > 0 else np.zeros(2)
+    return np.array([c * off[0] - s * off[1], s * off[0] + c * off[1]])
+
+
+class _Filter:
+    def __init__(self, track_id: int, xy, t: float, cfg: TrackerConfig, heading: float):
+        kf = KalmanFilter(dim_x=4, dim_z=2)
+        kf.x = np.array([xy[0], xy[1], 0.0, 0.0])
+        kf.P = np.diag([cfg.measurement_noise ** 2 * 4, cfg.measurement_noise ** 2 * 4,
+                        cfg.initial_speed_std ** 2, cfg.initial_speed_std ** 2])
+        kf.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+        kf.R = np.eye(2) * cfg.measurement_noise ** 2
+        self.kf, self.id, self.born, self.t, self.last_update = kf, track_id, t, t, t
+        self.hits = 1
+        self.heading = heading
+        self.heading_known = False
+
+    def predict(self, t: float, cfg: TrackerConfig):
+        dt = t - self.t
+        if dt <= 0:
+            return
+        self.kf.F = np.array([[1.0, 0, dt, 0], [0, 1.0, 0, dt], [0, 0, 1.0, 0], [0, 0, 0, 1.0]])
+        # State order (x, y, vx, vy): derivatives grouped, not dimensions.
+        self.kf.Q = Q_discrete_white_noise(dim=2, dt=dt, var=cfg.accel_noise ** 2, block_size=2, order_by_dim=False)
+        self.kf.predict()
+        self.t = t
+
+    def update(self, xy, t: float, cfg: TrackerConfig, R=None):
+        self.kf.update(np.asarray(xy, dtype=float), R=R)
+        self.hits += 1
+        self.last_update = t
+        vx, vy = self.kf.x[2], self.kf.x[3]
+        if math.hypot(vx, vy) >= cfg.min_heading_speed:
+            self.heading, self.heading_known = math.atan2(vy, vx), True
+
+    @property
+    def xy(self):
+        return self.kf.x[:2]
+
+
+class ObstacleTracker:
+    def __init__(self, cfg: TrackerConfig):
+        self.cfg = cfg
+        self.tracks: List[_Filter] = []
+        self._next_id = 1
+        self._static_dist = None  # (H, W) float32 m from each cell to the nearest static cell
+        self._static_grid: Optional[GridMap] = None
+        self.t = None
+        # Mean centroid offset along the view direction over all headings: for tracks
+        # whose heading is not yet known.
+        hs = np.linspace(0, math.pi, 18, endpoint=False)
+        view = np.array([1.0, 0.0])
+        self._unknown_depth = float(np.mean([visible_offset(cfg.length, cfg.width, h, view) @ -view for h in hs]))
+
+    # -- inputs -------------------------------------------------------------------------
+    def set_static_map(self, grid: GridMap) -> None:
+        """The map whose cells explain laser returns (re-set whenever a new map arrives)."""
+        data = grid.data
+        static = data >= self.cfg.occupied_threshold
+        if self.cfg.unknown_is_static:
+            static |= data < 0
+        if not static.any():
+            dist = np.full(data.shape, np.inf, np.float32)
+        else:
+            dist = cv2.distanceTransform((~static).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+            dist = dist.astype(np.float32) * grid.resolution
+        self._static_dist, self._static_grid = dist, grid
+
+    @property
+    def has_map(self) -> bool:
+        return self._static_grid is not None
+
+    def dynamic_points(self, points: np.ndarray) -> np.ndarray:
+        """(N, 2) map points -> the (M, 2) ones the static map does not explain."""
+        if self._static_grid is None or len(points) == 0:
+            return points
+        g = self._static_grid
+        c = np.floor((points[:, 0] - g.origin[0]) / g.resolution).astype(np.int64)
+        r = np.floor((points[:, 1] - g.origin[1]) / g.resolution).astype(np.int64)
+        h, w = self._static_dist.shape
+        inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+        # Half a cell: the distance is between cell centres, the point anywhere in its cell.
+        d = np.full(len(points), np.inf if not self.cfg.unknown_is_static else -1.0)
+        d[inside] = self._static_dist[r[inside], c[inside]] + 0.5 * g.resolution
+        return points[d > self.cfg.static_margin]
+
+    def clusters(self, points: np.ndarray) -> List[np.ndarray]:
+        cfg = self.cfg
+        if len(points) < cfg.min_points:
+            return []
+        pairs = cKDTree(points).query_pairs(cfg.cluster_distance, output_type="ndarray")
+        n = len(points)
+        adj = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else coo_matrix((n, n))
+        k, labels = connected_components(adj, directed=False)
+        out = []
+        for i in range(k):
+            pts = points[labels == i]
+            if len(pts) < cfg.min_points:
+                continue
+            span = float(np.max(np.ptp(pts, axis=0))) if len(pts) > 1 else 0.0
+            if span > cfg.max_cluster_size:
+                continue
+            out.append(pts)
+        return out
+
+    # -- the cycle ----------------------------------------------------------------------
+    def _centre(self, pts: np.ndarray, sensor_xy, heading: Optional[float]) -> np.ndarray:
+        centroid = pts.mean(axis=0)
+        view = centroid - np.asarray(sensor_xy, dtype=float)
+        view = view / max(1e-9, float(np.hypot(*view)))
+        if heading is None:
+            return centroid + self._unknown_depth * view
+        return centroid - visible_offset(self.cfg.length, self.cfg.width, heading, view)
+
+    def _noise(self, pts: np.ndarray, sensor_xy, heading: float) -> np.ndarray:
+        """(2, 2) measurement covariance: inflated when the cluster is narrower than the box
+        would look (partly occluded, or cut by the field of view), since its centroid then
+        slides along the visible face."""
+        cfg = self.cfg
+        view = pts.mean(axis=0) - np.asarray(sensor_xy, dtype=float)
+        view = view / max(1e-9, float(np.hypot(*view)))
+        a = heading - math.atan2(view[1], view[0])
+        expected = cfg.length * abs(math.sin(a)) + cfg.width * abs(math.cos(a))
+        across = np.array([-view[1], view[0]])
+        seen = float(np.ptp(pts @ across))
+        ratio = min(1.0, seen / max(1e-6, expected))
+        return np.eye(2) * (cfg.measurement_noise / max(ratio, 0.1) ** 2) ** 2
+
+    def _split_merged(self, clusters, preds):
+        """A cluster that holds the predictions of two or more tracks (walkers passing close)
+        is divided among them by nearest prediction."""
+        cfg = self.cfg
+        if len(preds) < 2:
+            return clusters
+        out = []
+        for pts in clusters:
+            span = float(np.max(np.ptp(pts, axis=0)))
+            centre = pts.mean(axis=0)
+            near = [i for i, p in enumerate(preds) if np.hypot(*(p - centre)) < 0.5 * span + 0.5 * cfg.length]
+            if len(near) < 2 or span < max(cfg.length, cfg.width) + 0.15:
+                out.append(pts)
+                continue
+            d = np.stack([np.hypot(*(pts - preds[i]).T) for i in near])  # (T, P)
+            owner = np.argmin(d, axis=0)
+            for j in range(len(near)):
+                part = pts[owner == j]
+                if len(part) >= cfg.min_points:
+                    out.append(part)
+        return out
+
+    def update(self, points: np.ndarray, sensor_xy, t: float) -> List[Track]:
+        """One scan: (N, 2) map-frame points at time t, the laser's map position; returns the
+        confirmed tracks."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        if not np.all(np.isfinite(points)) or not np.all(np.isfinite(sensor_xy)) or not math.isfinite(t):
+            raise TrackingError("tracker: points, sensor position and time must be finite")
+        if self.t is not None and t < self.t - 1e-6:
+            raise TrackingError("tracker: time went backwards (%.3f after %.3f): reset the tracker" % (t, self.t))
+        cfg = self.cfg
+        self.t = t
+        for trk in self.tracks:
+            trk.predict(t, cfg)
+        preds = [trk.xy.copy() for trk in self.tracks]
+        clusters = self._split_merged(self.clusters(self.dynamic_points(points)), preds)
+        rough = [self._centre(c, sensor_xy, None) for c in clusters]
+        matched_tracks, matched_clusters = set(), set()
+        if self.tracks and clusters:
+            cost = np.array([[np.hypot(*(p - r)) for r in rough] for p in preds])  # (T, C)
+            gate = np.array([cfg.gate + cfg.gate_growth * (t - trk.last_update) for trk in self.tracks])[:, None]
+            rows, cols = linear_sum_assignment(np.where(cost <= gate, cost, 1e6))
+            for i, j in zip(rows, cols):
+                if cost[i, j] <= gate[i, 0]:
+                    trk = self.tracks[i]
+                    heading = trk.heading if trk.heading_known else None
+                    R = self._noise(clusters[j], sensor_xy, trk.heading) if trk.heading_known else None
+                    trk.update(self._centre(clusters[j], sensor_xy, heading), t, cfg, R)
+                    matched_tracks.add(i)
+                    matched_clusters.add(j)
+        # Confirmed tracks coast through occlusions; a tentative one that misses was noise.
+        self.tracks = [trk for trk in self.tracks
+                       if t - trk.last_update <= cfg.max_coast and (trk.hits >= cfg.confirm_hits or trk.last_update == t)]
+        for j, c in enumerate(clusters):
+            if j not in matched_clusters:
+                heading = math.atan2(rough[j][1] - sensor_xy[1], rough[j][0] - sensor_xy[0]) + 0.5 * math.pi
+                self.tracks.append(_Filter(self._next_id, rough[j], t, cfg, heading))
+                self._next_id += 1
+        return self.confirmed()
+
+    def confirmed(self) -> List[Track]:
+        out = []
+        for trk in self.tracks:
+            if trk.hits < self.cfg.confirm_hits:
+                continue
+            x, y, vx, vy = (float(v) for v in trk.kf.x)
+            out.append(Track(trk.id, x, y, vx, vy, trk.heading, self.cfg.length, self.cfg.width, trk.kf.P.copy(),
+                             trk.hits, trk.t - trk.born, True))
+        return out

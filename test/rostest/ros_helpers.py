@@ -1,0 +1,46 @@
+"""Shared pieces of the rostest scripts: a subscriber that keeps every message with its
+arrival time and waits for a predicate."""
+
+import threading
+import time
+
+import rospy
+
+
+class Latest:
+    def __init__(self, topic, typ):
+        self.cond = threading.Condition()
+        self.msgs = []  # messages in arrival order
+        self.times = []  # wall arrival times [s]
+        self.sub = rospy.Subscriber(topic, typ, self._cb, queue_size=50)
+
+    def _cb(self, m):
+        with self.cond:
+            self.msgs.append(m)
+            self.times.append(time.time())
+            self.cond.notify_all()
+
+    def wait(self, pred=lambda m: True, timeout=10.0):
+        """The newest message satisfying ``pred``, waiting up to ``timeout`` s (None if none)."""
+        end = time.time() + timeout
+        with self.cond:
+            while not rospy.is_shutdown():
+                for m in reversed(self.msgs):
+                    if pred(m):
+                        return m
+                left = end - time.time()
+                if left <= 0:
+                    return None
+                self.cond.wait(min(left, 0.2))
+
+    def rate(self, seconds):
+        """Messages per second over the last ``seconds`` (after waiting that long)."""
+        t0 = time.time()
+        time.sleep(seconds)
+        with self.cond:
+            return sum(1 for t in self.times if t >= t0) / seconds
+
+
+def yaw(q):
+    import math
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
