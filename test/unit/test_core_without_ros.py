@@ -11,7 +11,8 @@ def test_core_imports_with_rospy_blocked():
         import importlib, pkgutil, sys
 
         class Block:
-            BLOCKED = ("rospy", "rosgraph", "roslib", "genpy", "std_msgs", "nav_msgs", "geometry_msgs", "sensor_msgs")
+            BLOCKED = ("rospy", "rosgraph", "roslib", "genpy", "std_msgs", "nav_msgs", "geometry_msgs", "sensor_msgs",
+                       "visualization_msgs", "diagnostic_msgs", "tf2_ros", "tf2_msgs")
             def find_spec(self, name, path=None, target=None):
                 if name.split(".")[0] in self.BLOCKED:
                     raise ImportError("blocked for this test: " + name)
@@ -20,7 +21,7 @@ def test_core_imports_with_rospy_blocked():
         sys.meta_path.insert(0, Block())
         import npfield_ros1
         names = [m.name for m in pkgutil.walk_packages(npfield_ros1.__path__, "npfield_ros1.")
-                 if not m.name.startswith("npfield_ros1.ros")]
+                 if not m.name.startswith(("npfield_ros1.ros", "npfield_ros1.msg"))]  # msg: catkin-generated
         for n in names:
             importlib.import_module(n)
         try:

@@ -25,3 +25,46 @@ def test_malformed_grids_rejected_with_topic_name():
     msg = msg_from_grid(np.zeros((3, 3), np.int8), 0.1, (float("nan"), 0), "map")
     with pytest.raises(RosInterfaceError, match="origin"):
         grid_from_msg(msg, "/map")
+
+
+def test_scan_validation_and_nan_beams():
+    import math
+
+    from sensor_msgs.msg import LaserScan
+
+    from npfield_ros1.ros.conversions import scan_from_msg
+
+    m = LaserScan()
+    m.header.frame_id = "front_laser"
+    m.angle_min, m.angle_max, m.angle_increment = -1.0, 1.0, 0.5
+    m.range_min, m.range_max = 0.1, 10.0
+    m.ranges = [1.0, float("nan"), float("inf"), 0.05, 11.0]
+    ang, r = scan_from_msg(m, "/front/scan")
+    assert np.allclose(ang, [-1.0, -0.5, 0.0, 0.5, 1.0])
+    assert r[0] == 1.0 and np.all(np.isnan(r[1:]))  # invalid, no return, too near, too far
+    m.ranges = [1.0] * 3
+    with pytest.raises(RosInterfaceError, match="/front/scan: 3 ranges"):
+        scan_from_msg(m, "/front/scan")
+    m.ranges, m.angle_increment = [1.0] * 5, math.nan
+    with pytest.raises(RosInterfaceError, match="finite"):
+        scan_from_msg(m, "/front/scan")
+    m.angle_increment, m.header.frame_id = 0.5, ""
+    with pytest.raises(RosInterfaceError, match="frame_id"):
+        scan_from_msg(m, "/front/scan")
+
+
+def test_obstacle_message_fields():
+    import math
+
+    from std_msgs.msg import Header
+
+    from npfield_ros1.ros.conversions import obstacle_msg, yaw_from_quaternion
+
+    m = obstacle_msg(7, 1.0, 2.0, math.pi / 2, 0.3, -0.1, 0.7, 0.5, Header(frame_id="map"), np.diag([0.01, 0.02]))
+    assert m.id == 7 and m.header.frame_id == "map" and (m.length, m.width) == (0.7, 0.5)
+    assert yaw_from_quaternion(m.orientation) == pytest.approx(math.pi / 2)
+    assert m.radius == pytest.approx(math.hypot(0.35, 0.25))
+    xs = sorted(round(p.x, 6) for p in m.polygon.points)
+    assert xs == [0.75, 0.75, 1.25, 1.25]  # length along y after the quarter turn
+    assert (m.velocities.twist.linear.x, m.velocities.twist.linear.y) == (0.3, -0.1)
+    assert m.velocities.covariance[0] == 0.01 and m.velocities.covariance[7] == 0.02

@@ -1,0 +1,95 @@
+"""The tracker on the simulator's laser (no ROS): accuracy, IDs through a crossing,
+static-map filtering, births and deaths, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from npfield_ros1.config import ConfigError
+from npfield_ros1.sim.mapping import GlobalMapConfig, cartographer_grid
+from npfield_ros1.sim.walkers import WalkerConfig
+from npfield_ros1.sim.world import SimWorld, WorldConfig, WorldMapConfig
+from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError
+from npfield_ros1.tracking.tracker import visible_offset
+
+
+def _run(walkers, seconds=12.0):
+    cfg = WorldConfig(map=WorldMapConfig(generator="empty", size=12.0), start=[2.0, 6.0, 0.0], walkers=walkers)
+    w = SimWorld(cfg)
+    trk = ObstacleTracker(TrackerConfig())
+    trk.set_static_map(cartographer_grid(w.grid, GlobalMapConfig()))
+    ang = cfg.laser.angles
+    log = []
+    for k in range(int(seconds * 50)):
+        w.step()
+        if k % 5 == 4:
+            r = w.scan()
+            lx, ly, lth = w.laser_pose()
+            ok = np.isfinite(r)
+            pts = np.column_stack([lx + r[ok] * np.cos(ang[ok] + lth), ly + r[ok] * np.sin(ang[ok] + lth)])
+            log.append((w.t, trk.update(pts, (lx, ly), w.t), [wk.state(w.t) for wk in w.walkers]))
+    return log
+
+
+def _matched(log, i):
+    out = []
+    for t, tracks, gt in log:
+        g = gt[i]
+        best = min(tracks, key=lambda a: math.hypot(a.x - g[0], a.y - g[1]), default=None)
+        if best is not None and math.hypot(best.x - g[0], best.y - g[1]) < 0.5:
+            out.append((t, best.id, math.hypot(best.x - g[0], best.y - g[1]), math.hypot(best.vx - g[3], best.vy - g[4]),
+                        best.age))
+        else:
+            out.append((t, None, None, None, None))
+    return out
+
+
+def test_crossing_walkers_tracked_with_stable_ids():
+    log = _run([WalkerConfig(waypoints=[[5.0, 3.0], [9.0, 9.0]], speed=0.6, mode="once"),
+                WalkerConfig(waypoints=[[5.0, 9.0], [9.0, 3.0]], speed=0.6, mode="once", start_delay=1.2)])
+    ids = []
+    for i in range(2):
+        m = _matched(log, i)
+        first = next(k for k, x in enumerate(m) if x[1] is not None)
+        assert first <= 5  # confirmed within half a second
+        assert all(x[1] is not None for x in m[first:]), "track lost"
+        assert len({x[1] for x in m[first:]}) == 1, "id changed"
+        ids.append(m[first][1])
+        old = [x for x in m if x[4] is not None and x[4] >= 1.0]
+        assert np.mean([x[2] for x in old]) < 0.1 and np.mean([x[3] for x in old]) < 0.1
+    assert ids[0] != ids[1]
+
+
+def test_static_points_filtered_and_tracks_die():
+    log = _run([WalkerConfig(waypoints=[[5.0, 6.0], [5.0, 6.0001]], speed=1e-4, mode="once")], seconds=1.0)
+    assert len(log[-1][1]) == 1  # the walls of the hall make no tracks
+    trk = ObstacleTracker(TrackerConfig(max_coast=0.5))
+    pts = np.array([[3.0, 0.0], [3.05, 0.1], [3.0, -0.1], [3.05, 0.0]])
+    for k in range(4):
+        out = trk.update(pts, (0.0, 0.0), 0.1 * k)
+    assert len(out) == 1 and out[0].hits == 4
+    trk.update(np.zeros((0, 2)), (0.0, 0.0), 0.5)
+    assert len(trk.confirmed()) == 1  # coasting
+    trk.update(np.zeros((0, 2)), (0.0, 0.0), 1.0)
+    assert trk.confirmed() == []
+    assert trk.clusters(np.array([[0.0, 0.0], [5.0, 5.0]])) == []  # single points are noise
+
+
+def test_visible_offset_of_a_box():
+    # Seen broadside (looking +y at a box heading +x), the points lie on the near long face.
+    off = visible_offset(0.7, 0.5, 0.0, np.array([0.0, 1.0]))
+    assert off == pytest.approx([0.0, -0.25])
+    # Seen end-on, on the near short face.
+    assert visible_offset(0.7, 0.5, 0.0, np.array([1.0, 0.0])) == pytest.approx([-0.35, 0.0])
+
+
+def test_bad_input():
+    trk = ObstacleTracker(TrackerConfig())
+    with pytest.raises(TrackingError, match="finite"):
+        trk.update(np.array([[np.nan, 0.0]]), (0.0, 0.0), 0.0)
+    trk.update(np.zeros((0, 2)), (0.0, 0.0), 1.0)
+    with pytest.raises(TrackingError, match="backwards"):
+        trk.update(np.zeros((0, 2)), (0.0, 0.0), 0.5)
+    with pytest.raises(ConfigError, match="gate"):
+        TrackerConfig(gate=0.0)
