@@ -178,26 +178,53 @@ def footprints_from_mapping(mapping: Dict[str, Sequence], source: str = "config"
     return {n: Footprint(str(n), validate_polygon(v, "%s: footprints.%s" % (source, n))) for n, v in mapping.items()}
 
 
-def _segment_distance(p1, p2, q1, q2) -> float:
-    if _segments_intersect(p1, p2, q1, q2):
-        return 0.0
+def _point_segment_distances(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, P, M) distances from points p (N, P, 2) to segments a-b (N, M, 2)."""
+    e = (b - a)[:, None, :, :]  # (N, 1, M, 2)
+    d = p[:, :, None, :] - a[:, None, :, :]  # (N, P, M, 2)
+    len2 = np.maximum(np.sum(e * e, axis=-1), 1e-300)
+    t = np.clip(np.sum(d * e, axis=-1) / len2, 0.0, 1.0)
+    r = d - t[..., None] * e
+    return np.sqrt(np.sum(r * r, axis=-1))
 
-    def pt_seg(p, a, b):
-        ab = b - a
-        t = min(1.0, max(0.0, float(np.dot(p - a, ab) / np.dot(ab, ab))))
-        return float(np.hypot(*(a + t * ab - p)))
 
-    return min(pt_seg(p1, q1, q2), pt_seg(p2, q1, q2), pt_seg(q1, p1, p2), pt_seg(q2, p1, p2))
+def _inside(p: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """(N, P) even-odd inside test of points (N, P, 2) in polygons (N, M, 2)."""
+    a, b = poly[:, None, :, :], np.roll(poly, -1, axis=1)[:, None, :, :]  # (N, 1, M, 2)
+    px, py = p[:, :, None, 0], p[:, :, None, 1]  # (N, P, 1)
+    straddle = (a[..., 1] > py) != (b[..., 1] > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_cross = a[..., 0] + (py - a[..., 1]) * (b[..., 0] - a[..., 0]) / (b[..., 1] - a[..., 1])
+    return np.logical_xor.reduce(straddle & (px < x_cross), axis=-1)
+
+
+def polygon_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) distances [m] between polygon pairs a[i] (N, K, 2) and b[i] (N, M, 2) in one
+    frame; 0 when they touch or overlap. Vectorised over pairs: the MPC's safety check
+    and the simulators call it for every stage and obstacle at once.
+
+    Two disjoint polygons are as far apart as the nearest vertex-edge pair; they overlap
+    when a vertex of one lies in the other or two edges cross properly.
+    """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.ndim == 2:
+        a, b = a[None], b[None]
+    if len(a) == 0:
+        return np.zeros(0)
+    a2, b2 = np.roll(a, -1, axis=1), np.roll(b, -1, axis=1)
+    d = np.minimum(_point_segment_distances(a, b, b2).min(axis=(1, 2)), _point_segment_distances(b, a, a2).min(axis=(1, 2)))
+    overlap = _inside(a, b).any(axis=1) | _inside(b, a).any(axis=1)
+
+    def orient(p, q, r):  # (N, K, M) sign of the turn p -> q -> r
+        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+
+    p1, p2 = a[:, :, None, :], a2[:, :, None, :]
+    q1, q2 = b[:, None, :, :], b2[:, None, :, :]
+    cross = ((orient(p1, p2, q1) * orient(p1, p2, q2) < 0) & (orient(q1, q2, p1) * orient(q1, q2, p2) < 0)).any(axis=(1, 2))
+    return np.where(overlap | cross | (d <= BOUNDARY_TOL_M), 0.0, d)
 
 
 def polygon_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Distance [m] between two simple polygons (K, 2) in one frame; 0 when they overlap."""
-    if points_in_polygon(a[:1], b)[0] or points_in_polygon(b[:1], a)[0]:
-        return 0.0
-    best = math.inf
-    for i in range(len(a)):
-        for j in range(len(b)):
-            best = min(best, _segment_distance(a[i], a[(i + 1) % len(a)], b[j], b[(j + 1) % len(b)]))
-            if best == 0.0:
-                return 0.0
-    return best
+    return float(polygon_distances(a[None], b[None])[0])

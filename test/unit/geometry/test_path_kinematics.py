@@ -53,3 +53,31 @@ def test_polygon_distance():
     assert polygon_distance(a, a + [2.0, 0.0]) == pytest.approx(1.0)
     assert polygon_distance(a, a + [0.5, 0.5]) == 0.0
     assert polygon_distance(a, 0.1 * a) == 0.0  # containment
+
+
+def test_polygon_distances_batch_against_sampling():
+    from npfield_ros1.geometry import load_footprints, points_in_polygon, transform_points
+    from npfield_ros1.geometry.polygon import polygon_distances
+    from helpers import ARM
+
+    rng = np.random.default_rng(3)
+    A, B = [], []
+    for _ in range(200):
+        A.append(transform_points(ARM, rng.uniform([-1, -1, -3], [1, 1, 3])))
+        B.append(transform_points(rectangle_polygon(0.7, 0.5), rng.uniform([-2, -2, -3], [2, 2, 3])))
+    d = polygon_distances(np.array(A), np.array(B))
+
+    def boundary(p, n=400):  # dense samples of the outline
+        q = np.roll(p, -1, axis=0)
+        t = np.linspace(0, 1, n // len(p), endpoint=False)[:, None, None]
+        return (p + t * (q - p)).reshape(-1, 2)
+
+    for a, b, di in zip(A, B, d):
+        ba, bb = boundary(a), boundary(b)
+        overlap = points_in_polygon(ba, b).any() or points_in_polygon(bb, a).any()
+        if overlap:
+            assert di == 0.0
+        else:
+            brute = np.min(np.hypot(*(ba[:, None, :] - bb[None, :, :]).transpose(2, 0, 1)))
+            assert di == pytest.approx(brute, abs=0.02)  # sampling step of the outlines
+            assert di <= brute + 1e-12
