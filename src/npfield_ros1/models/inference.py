@@ -122,8 +122,15 @@ class NeuralPotential:
                 states_t = torch.as_tensor(states, dtype=torch.float32, device=dev)  # (M', 3)
             else:
                 frames = np.stack([self._render(grid, obs, k) for k in range(1, self.horizon + 1)])  # (H, S, S)
-                fps = np.broadcast_to(fp, frames.shape).copy()
-                enc = self.model.encode(torch.from_numpy(frames).to(dev), torch.from_numpy(fps).to(dev))
+                # Frames without an obstacle in view are all the static map: encode each
+                # distinct frame once (one encode instead of H when no walker is near).
+                _, first, inverse = np.unique(frames.reshape(len(frames), -1), axis=0, return_index=True,
+                                              return_inverse=True)
+                uniq = frames[first]  # (U, S, S)
+                fps = np.broadcast_to(fp, uniq.shape).copy()
+                enc_u = self.model.encode(torch.from_numpy(uniq).to(dev), torch.from_numpy(fps).to(dev))
+                idx = torch.as_tensor(inverse.ravel(), device=dev)
+                enc = {k: v[idx] for k, v in enc_u.items()}  # back to one entry per step: (H, ...)
                 states_t = None
         return PotentialContext(self, enc, states_t)
 

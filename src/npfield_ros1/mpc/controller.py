@@ -62,6 +62,7 @@ class MPCConfig:
     check_substeps: int = 5  # map-collision samples per stage in the safety check
     detour_offset: float = 1.0  # m: lateral shift of the reference tried when a walker blocks the plan
     detour_iterations: int = 5  # SQP steps for a detour candidate (it starts far from the warm start)
+    detour_release: float = 3.0  # m: a chosen detour side is kept until no obstacle is this close ahead
 
     def __post_init__(self):
         if self.horizon < 1 or not self.dt > 0:
@@ -117,6 +118,7 @@ class NPFieldMPC:
                            {"print_iter": False, "print_header": False} if cfg.qp_solver == "qrqp" else {})
         self.prev_U = None
         self.prev_X = None
+        self.detour = None  # (name, sign) of the side kept while a walker is being passed
         self.force_failure = False  # test hook: make the next solve fail
 
     # -- helpers --------------------------------------------------------------------------
@@ -243,6 +245,23 @@ class NPFieldMPC:
         first = int(np.argmax(bad)) + 1 if bad.any() else None
         return not bad.any(), float(m.min()), float(d_stage.min()), first
 
+    def _shifted(self, ref, sign):
+        """The reference moved sideways by detour_offset (eased in over three stages)."""
+        n = len(ref)
+        normal = np.column_stack([-np.sin(ref[:, 2]), np.cos(ref[:, 2])])
+        ramp = np.minimum(1.0, np.arange(1, n + 1) / 3.0)[:, None]
+        out = ref.copy()
+        out[:, :2] += sign * self.cfg.detour_offset * ramp * normal
+        return out
+
+    def _obstacle_ahead(self, x0, obstacles: ObstacleSet) -> bool:
+        h = np.array([math.cos(x0[2]), math.sin(x0[2])])
+        for o in obstacles.obstacles:
+            d = np.array([o.x, o.y]) - x0[:2]
+            if np.hypot(*d) < self.cfg.detour_release and d @ h > -0.5:
+                return True
+        return False
+
     def _braking(self, x0):
         lim, n = self.cfg.limits, self.cfg.horizon
         U = np.zeros((n, 2))
@@ -321,7 +340,14 @@ class NPFieldMPC:
             U0 = np.vstack([self.prev_U[1:], self.prev_U[-1:]])
         else:
             U0 = np.zeros((n, 2))
-        U, X, vals, iters, status = self._solve(x0, ref, ctx, window, U0)
+        # A side chosen to pass a walker is kept while the walker is near and ahead: one
+        # solve per cycle instead of re-deciding (two extra solves) every cycle.
+        if self.detour is not None and not self._obstacle_ahead(x0, near):
+            self.detour = None
+        ref_main = ref if self.detour is None else self._shifted(ref, self.detour[1])
+        U, X, vals, iters, status = self._solve(x0, ref_main, ctx, window, U0)
+        if self.detour is not None and status == "ok":
+            status = "ok:detour_%s" % self.detour[0]
         t_solve = time.perf_counter()
         wmap = GridMap(window.grid, self.pot.res, tuple(window.origin))
         sdf = sdf_cells(occupancy_mask(window.grid))
@@ -333,12 +359,11 @@ class NPFieldMPC:
             if not safe and d_obs <= 0.0 and c.detour_offset > 0:
                 # Blocked by a moving obstacle: a local cost cannot pick a side when the
                 # walker comes head-on, so try the reference shifted to either side.
-                normal = np.column_stack([-np.sin(ref[:, 2]), np.cos(ref[:, 2])])
                 for side, sign in (("right", -1.0), ("left", 1.0)):
-                    ref_s = ref.copy()
-                    ramp = np.minimum(1.0, np.arange(1, n + 1) / 3.0)[:, None]  # ease into the offset
-                    ref_s[:, :2] += sign * c.detour_offset * ramp * normal
-                    Ud, Xd, vd, itd, std = self._solve(x0, ref_s, ctx, window, U, budget=c.detour_iterations)
+                    if self.detour is not None and self.detour[0] == side:
+                        continue  # that is what was just solved
+                    Ud, Xd, vd, itd, std = self._solve(x0, self._shifted(ref, sign), ctx, window, U,
+                                                       budget=c.detour_iterations)
                     iters += itd
                     if std == "solver_failed":
                         continue
@@ -346,6 +371,7 @@ class NPFieldMPC:
                     if ok_d:
                         U, X, vals, safe, min_sdf, d_obs, first_bad = Ud, Xd, vd, True, m_d, o_d, None
                         status = "ok:detour_%s" % side
+                        self.detour = (side, sign)
                         break
             if not safe:
                 fallback = "unsafe_plan"
@@ -380,4 +406,4 @@ class NPFieldMPC:
         return U[0].copy(), X, info
 
     def reset(self):
-        self.prev_U = self.prev_X = None
+        self.prev_U = self.prev_X = self.detour = None

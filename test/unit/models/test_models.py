@@ -112,6 +112,23 @@ def test_multiple_obstacles_sum_over_nearest(trained):
     assert none.potential(poses, jacobian=False).shape == (2, 10)
 
 
+def test_static_frames_encoded_once_each(trained):
+    # A walker leaving the window part-way: the frames after it are the bare map, shared.
+    npf = NeuralPotential.load(trained["static_mlp"], threads=1)
+    grid = np.zeros((50, 50), np.int8)
+    grid[:, 40:43] = 100
+    ctx = npf.encode(grid, FOLDED, [[4.2, 2.5, 0.0, 0.5]])
+    m = npf.model
+    with torch.no_grad():
+        frames = np.stack([npf._render(grid, npf._obstacles([[4.2, 2.5, 0.0, 0.5]]), k) for k in range(1, 11)])
+        assert len(np.unique(frames.reshape(10, -1), axis=0)) < 10
+        fps = np.broadcast_to(npf._footprint(FOLDED), frames.shape).copy()
+        enc = m.encode(torch.from_numpy(frames), torch.from_numpy(fps))
+        p = torch.tensor([[2.0, 2.5, 0.0], [3.5, 1.0, 1.0]], dtype=torch.float32)
+        want = m.query(enc, p[None].expand(10, -1, -1))[..., 0].T
+    np.testing.assert_allclose(ctx.potential(p.numpy(), jacobian=False), want.numpy(), atol=1e-5)
+
+
 def test_bad_inference_inputs(trained):
     npf = NeuralPotential.load(trained["gpt"], threads=1)
     grid = np.zeros((50, 50), np.int8)
