@@ -13,7 +13,7 @@ from std_msgs.msg import UInt32
 from npfield_ros1.geometry import load_footprints
 from npfield_ros1.potential import footprint_potential
 from npfield_ros1.ros.conversions import msg_from_grid
-from npfield_ros1.ros.reference_potential_node import DEFAULT_FOOTPRINTS
+from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS
 from ros_helpers import Latest
 
 

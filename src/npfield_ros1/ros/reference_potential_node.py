@@ -7,7 +7,6 @@ latched count of malformed maps).
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import rospy
 from nav_msgs.msg import OccupancyGrid
@@ -17,12 +16,12 @@ import numpy as np
 
 from npfield_ros1.config import ConfigError, from_dict
 from npfield_ros1.geometry import load_footprints
+from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS
 from npfield_ros1.maps import MapError, resample
 from npfield_ros1.potential import PotentialConfig, PotentialError, potential_field
 from npfield_ros1.ros.conversions import grid_from_msg, msg_from_grid
 from npfield_ros1.ros.errors import RosInterfaceError
 
-DEFAULT_FOOTPRINTS = str(Path(__file__).resolve().parents[3] / "config" / "footprints.yaml")
 
 
 @dataclass

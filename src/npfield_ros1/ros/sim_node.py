@@ -16,7 +16,6 @@ Ground truth for tests on ``~ground_truth/{pose,walkers,collision,collisions,min
 ``~rejected`` (std_msgs/UInt32, latched) counts dropped non-finite commands.
 """
 
-import math
 import threading
 from dataclasses import dataclass, field
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from npfield_ros1.config import ConfigError
 from npfield_ros1.geometry import ObstacleSet, load_footprints, rectangle_polygon, transform_points
-from npfield_ros1.geometry.polygon import polygon_distance
+from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS, polygon_distance
 from npfield_ros1.husky import HuskyShim, HuskyShimConfig
 from npfield_ros1.maps import GridMap, city_map, load_map, office_map
 from npfield_ros1.potential import min_sdf_under_footprint, occupancy_mask, sdf_cells
@@ -23,7 +23,6 @@ from npfield_ros1.sim.laser import LaserConfig, scan
 from npfield_ros1.sim.walkers import Walker, WalkerConfig
 
 GENERATORS = ("office", "city", "empty")
-DEFAULT_FOOTPRINTS = str(__import__("pathlib").Path(__file__).resolve().parents[3] / "config" / "footprints.yaml")
 
 
 @dataclass
@@ -58,7 +57,7 @@ class OdometryNoiseConfig:
 class WorldConfig:
     map: WorldMapConfig = field(default_factory=WorldMapConfig)
     start: List[float] = field(default_factory=lambda: [1.0, 1.0, 0.0])  # map (x, y, yaw) of base_link at t = 0
-    footprints_file: str = DEFAULT_FOOTPRINTS
+    footprints_file: str = DEFAULT_FOOTPRINTS  # the package's footprints, shared with the planners
     footprint: str = "husky_folded"  # collision shape of the base
     walkers: List[WalkerConfig] = field(default_factory=list)
     laser: LaserConfig = field(default_factory=LaserConfig)

@@ -17,7 +17,7 @@ Pipeline per scan (all positions in the map frame [m], times [s]):
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import List, Optional
 
 import cv2

@@ -56,7 +56,7 @@ def test_polygon_distance():
 
 
 def test_polygon_distances_batch_against_sampling():
-    from npfield_ros1.geometry import load_footprints, points_in_polygon, transform_points
+    from npfield_ros1.geometry import points_in_polygon, transform_points
     from npfield_ros1.geometry.polygon import polygon_distances
     from helpers import ARM
 
