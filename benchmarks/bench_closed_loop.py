@@ -73,7 +73,7 @@ def main():
             "cycles": len(planner.infos),
         }
         if lat is not None:
-            for k in ("time_crop", "time_encode", "time_solve", "time_total"):
+            for k in ("time_crop", "time_encode", "time_solve", "time_check", "time_total"):
                 v = np.array([i[k] for i in planner.infos]) * 1e3
                 res[k + "_median_ms"] = round(float(np.median(v)), 2)
                 res[k + "_p95_ms"] = round(float(np.percentile(v, 95)), 2)

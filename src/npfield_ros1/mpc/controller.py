@@ -400,6 +400,7 @@ class NPFieldMPC:
         info = {
             "status": status, "iterations": iters, "ok": fallback is None,
             "time_crop": t_crop - t_start, "time_encode": t_enc - t_crop, "time_solve": t_solve - t_enc,
+            "time_check": t_end - t_solve,  # safety check, detour candidates and fallbacks
             "time_total": t_end - t_start, "min_clearance_cells": min_sdf, "min_obstacle_distance": d_obs,
             "potential": vals.tolist(), "reference": ref, "window_origin": window.origin.tolist(),
         }
