@@ -70,7 +70,7 @@ bench: setup
 	$(RUN) python benchmarks/bench_models.py
 	$(RUN) python benchmarks/bench_closed_loop.py
 
-# Retrain the shipped weights (CPU, about 1.5 h on 2 cores): dataset, three variants, metrics.
+# Retrain the shipped weights (CPU, about 3 h on 2 cores; see config/train.yaml): dataset, three variants, metrics.
 train: setup
 	$(RUN) npfield dataset generate --out $(ROOT)/data/npfield --overwrite --quiet
 	@for v in dynamic_mlp static_mlp gpt; do \

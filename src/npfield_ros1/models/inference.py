@@ -42,6 +42,7 @@ class NeuralPotential:
         from npfield_ros1.dataset.config import DatasetConfig
 
         self._render_cfg = DatasetConfig(submap_size=self.size, resolution=self.res, obstacle=obstacle)
+        self._fp_cache = {}  # polygon bytes -> footprint image
         for p in self.model.parameters():
             p.requires_grad_(False)
 
@@ -72,7 +73,11 @@ class NeuralPotential:
     def _footprint(self, footprint) -> np.ndarray:
         a = np.asarray(footprint)
         if a.ndim == 2 and a.shape[1] == 2 and a.shape[0] != self.size:
-            return Footprint("footprint", validate_polygon(a)).image(self.size, self.res)
+            # The robot's polygon is the same every re-plan: rasterise it once.
+            key = np.asarray(a, dtype=np.float64).tobytes()
+            if key not in self._fp_cache:
+                self._fp_cache = {key: Footprint("footprint", validate_polygon(a)).image(self.size, self.res)}
+            return self._fp_cache[key]
         if a.shape != (self.size, self.size):
             raise ModelError("footprint image must have shape (%d, %d), got %s" % (self.size, self.size, a.shape))
         if not np.any(a):
@@ -124,12 +129,16 @@ class NeuralPotential:
                 frames = np.stack([self._render(grid, obs, k) for k in range(1, self.horizon + 1)])  # (H, S, S)
                 # Frames without an obstacle in view are all the static map: encode each
                 # distinct frame once (one encode instead of H when no walker is near).
-                _, first, inverse = np.unique(frames.reshape(len(frames), -1), axis=0, return_index=True,
-                                              return_inverse=True)
+                slot, first, inverse = {}, [], []
+                for k, f in enumerate(frames):
+                    j = slot.setdefault(f.tobytes(), len(first))
+                    if j == len(first):
+                        first.append(k)
+                    inverse.append(j)
                 uniq = frames[first]  # (U, S, S)
                 fps = np.broadcast_to(fp, uniq.shape).copy()
                 enc_u = self.model.encode(torch.from_numpy(uniq).to(dev), torch.from_numpy(fps).to(dev))
-                idx = torch.as_tensor(inverse.ravel(), device=dev)
+                idx = torch.as_tensor(inverse, device=dev)
                 enc = {k: v[idx] for k, v in enc_u.items()}  # back to one entry per step: (H, ...)
                 states_t = None
         return PotentialContext(self, enc, states_t)

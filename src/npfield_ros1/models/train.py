@@ -21,7 +21,7 @@ from npfield_ros1.models.errors import ModelError
 
 @dataclass
 class TrainConfig:
-    steps: int = 3000  # fits a CPU session; more only helps
+    steps: int = 3000  # fits a CPU session; more only helps (the shipped weights: config/train.yaml)
     batch_frames: int = 32  # frames per step (map encoder runs once per frame)
     queries_per_frame: int = 256  # queries sharing a frame's encoding
     lr: float = 2e-3  # AdamW peak learning rate
