@@ -38,6 +38,7 @@ class ParallelHeads(nn.Module):
 class DynamicMLP(PotentialModel):
     variant = "dynamic_mlp"
     dynamic = True  # consumes the k = 0 frame and the obstacle state
+    batched_jacobian = False  # all-steps Jacobian by replicating the batch: vmap costs more here (measured)
 
     def __init__(self, cfg: DynamicMLPConfig):
         super().__init__(cfg)

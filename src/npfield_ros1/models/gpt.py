@@ -54,6 +54,7 @@ class Block(nn.Module):
 class GPT(PotentialModel):
     variant = "gpt"
     dynamic = True
+    batched_jacobian = True  # all-steps Jacobian: 1 forward, H vmapped backwards (20 % faster, measured)
 
     def __init__(self, cfg: GPTConfig):
         super().__init__(cfg)

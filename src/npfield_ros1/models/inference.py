@@ -181,6 +181,14 @@ class PotentialContext:
         if not jacobian:
             with torch.no_grad():
                 return self._all_steps(p).double().cpu().numpy()
+        if self.owner.model.batched_jacobian:
+            # One forward pass, then H backward passes (one per output step) vmapped together.
+            p = p.clone().requires_grad_(True)
+            with torch.enable_grad():
+                y = self._all_steps(p)  # (N, H)
+                eye = torch.eye(h, dtype=y.dtype, device=y.device)[:, None, :].expand(h, n, h)  # (H, N, H)
+                (g,) = torch.autograd.grad(y, p, grad_outputs=eye, is_grads_batched=True)  # (H, N, 3)
+            return y.detach().double().cpu().numpy(), g.transpose(0, 1).double().cpu().numpy()
         # Pose n's outputs depend on pose n only, so replicating the batch H times and
         # back-propagating the "diagonal" y[h-th copy][n, h] gives the whole Jacobian in one pass.
         rep = p.repeat(h, 1).requires_grad_(True)  # (H*N, 3)
