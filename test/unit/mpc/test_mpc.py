@@ -74,6 +74,27 @@ def test_keeps_clearance_with_crossing_obstacle():
     assert r.min_clearance_obstacles > 0.0
 
 
+def test_head_on_walker_passed_on_one_kept_side():
+    data = np.zeros((60, 120), np.int8)
+    data[0, :] = data[-1, :] = 100
+    walker = MovingObstacle(11.5, 3.0, math.pi, -0.3, 0.0)
+    p = create_planner("npfield_ros1/NPFieldDynamicMLP", {})
+    statuses = []
+    inner = p.compute_velocity_commands
+
+    def record(state, world):
+        cmd, info = inner(state, world)
+        statuses.append(info["status"])
+        return cmd, info
+
+    p.compute_velocity_commands = record
+    r = run_episode(p, GridMap(data, 0.1), (1.0, 3.0, 0.0), (11.0, 3.0), [walker], FOLDED, max_time=60)
+    assert r.success and r.min_clearance_obstacles > 0.0, r.message
+    sides = {s.split("_")[-1] for s in statuses if "detour" in s}
+    assert len(sides) == 1, sides  # the side chosen first is kept: no flip-flopping
+    assert statuses[-1] == "ok"  # released once the walker is behind
+
+
 def test_forced_solver_failure_falls_back(potential):
     mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
     grid = GridMap(np.zeros((60, 100), np.int8), 0.1)
