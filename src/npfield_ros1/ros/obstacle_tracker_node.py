@@ -30,7 +30,7 @@ from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError
 
 @dataclass
 class TrackerNodeConfig:
-    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)  # the ROS-free tracker's parameters
     map_frame: str = "map"  # frame of the output and of the static map
     transform_timeout: float = 0.1  # s to wait for the scan's transform (one scan period)
     require_map: bool = True  # without a static map every return would start a track

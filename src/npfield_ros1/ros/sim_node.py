@@ -38,16 +38,16 @@ MAP_SOURCES = ("cartographer", "rtabmap")
 
 @dataclass
 class SimNodeConfig:
-    world: WorldConfig = field(default_factory=WorldConfig)
+    world: WorldConfig = field(default_factory=WorldConfig)  # the simulated world (config/sim.yaml)
     map_source: str = "cartographer"  # which SLAM interface runs: cartographer | rtabmap (one at a time)
-    global_map: GlobalMapConfig = field(default_factory=GlobalMapConfig)
-    local_grid: LocalGridConfig = field(default_factory=LocalGridConfig)
+    global_map: GlobalMapConfig = field(default_factory=GlobalMapConfig)  # what the SLAM back-end publishes
+    local_grid: LocalGridConfig = field(default_factory=LocalGridConfig)  # RTAB-Map's local window
     map_period: float = 1.0  # s, cartographer_occupancy_grid_node's publish_period_sec
     pose_rate: float = 50.0  # Hz of map -> odom and tracked_pose (Cartographer publishes at 200 Hz)
     localization_rate: float = 1.0  # Hz of rtabmap/localization_pose (RTAB-Map's detection rate)
     odom_rate: float = 50.0  # Hz of the odometry topics and odom -> base_link (the Husky's EKF rate)
     ground_truth_rate: float = 20.0  # Hz
-    map_frame: str = "map"
+    map_frame: str = "map"  # REP 105 frame names
     odom_frame: str = "odom"
     base_frame: str = "base_link"
 

@@ -55,14 +55,14 @@ class OdometryNoiseConfig:
 
 @dataclass
 class WorldConfig:
-    map: WorldMapConfig = field(default_factory=WorldMapConfig)
+    map: WorldMapConfig = field(default_factory=WorldMapConfig)  # the static world
     start: List[float] = field(default_factory=lambda: [1.0, 1.0, 0.0])  # map (x, y, yaw) of base_link at t = 0
     footprints_file: str = DEFAULT_FOOTPRINTS  # the package's footprints, shared with the planners
     footprint: str = "husky_folded"  # collision shape of the base
-    walkers: List[WalkerConfig] = field(default_factory=list)
-    laser: LaserConfig = field(default_factory=LaserConfig)
+    walkers: List[WalkerConfig] = field(default_factory=list)  # none by default: an empty world is the baseline
+    laser: LaserConfig = field(default_factory=LaserConfig)  # the Husky's front 2D laser
     base: HuskyShimConfig = field(default_factory=HuskyShimConfig)  # what husky_velocity_controller enforces
-    odometry: OdometryNoiseConfig = field(default_factory=OdometryNoiseConfig)
+    odometry: OdometryNoiseConfig = field(default_factory=OdometryNoiseConfig)  # wheel odometry error model
     physics_rate: float = 50.0  # Hz, the base controller's loop
     seed: int = 0  # laser noise
 
