@@ -39,8 +39,3 @@ class Latest:
         time.sleep(seconds)
         with self.cond:
             return sum(1 for t in self.times if t >= t0) / seconds
-
-
-def yaw(q):
-    import math
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))

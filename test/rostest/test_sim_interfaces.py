@@ -17,7 +17,8 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Bool, Float64, UInt32
 
 from npfield_ros1.msg import DynamicObstacleArray
-from ros_helpers import Latest, yaw
+from npfield_ros1.ros.conversions import yaw_from_quaternion as yaw
+from ros_helpers import Latest
 
 
 class TestSimInterfaces(unittest.TestCase):

@@ -11,7 +11,7 @@ from typing import List, Sequence
 
 import numpy as np
 
-from npfield_ros1.geometry.polygon import points_in_polygon, rectangle_polygon
+from npfield_ros1.geometry.polygon import points_in_polygon, polygon_distances, rectangle_polygon, transform_points
 
 
 @dataclass
@@ -78,6 +78,19 @@ class ObstacleSet:
         """The ``m`` obstacles nearest to ``point`` now."""
         d = [math.hypot(o.x - point[0], o.y - point[1]) for o in self.obstacles]
         return ObstacleSet([self.obstacles[i] for i in np.argsort(d)[:m]])
+
+    def footprint_distances(self, footprints: np.ndarray, times: Sequence[float]) -> np.ndarray:
+        """(N,) distance [m] from footprint polygon n (N, K, 2), placed in this set's frame,
+        to the nearest obstacle box at times[n] (0: touching; +inf without obstacles).
+        All N x M polygon pairs go through one vectorised call."""
+        fp = np.asarray(footprints, dtype=np.float64)
+        if not self.obstacles:
+            return np.full(len(fp), np.inf)
+        times = np.asarray(times, dtype=np.float64)
+        boxes = np.stack([transform_points(rectangle_polygon(o.length, o.width), p)
+                          for o in self.obstacles for p in o.pose_at(times)])  # (M*N, 4, 2)
+        robots = np.concatenate([fp] * len(self.obstacles))  # (M*N, K, 2)
+        return polygon_distances(robots, boxes).reshape(len(self.obstacles), len(fp)).min(axis=0)
 
     def predicted_poses(self, times: Sequence[float]) -> np.ndarray:
         """(M, T, 3) poses at ``times``."""

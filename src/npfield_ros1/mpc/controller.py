@@ -25,10 +25,10 @@ import casadi as ca
 import numpy as np
 
 from npfield_ros1.config import ConfigError
-from npfield_ros1.geometry import ObstacleSet, rectangle_polygon, reference_trajectory, transform_points, validate_path
+from npfield_ros1.geometry import ObstacleSet, reference_trajectory, transform_points, validate_path
 from npfield_ros1.geometry.kinematics import DiffDriveLimits
 from npfield_ros1.geometry.path import wrap_angle
-from npfield_ros1.geometry.polygon import polygon_distances, validate_polygon
+from npfield_ros1.geometry.polygon import validate_polygon
 from npfield_ros1.maps import GridMap, crop_cells, resample
 from npfield_ros1.mpc.dynamics import casadi_rk4
 from npfield_ros1.potential import min_sdf_under_footprint, occupancy_mask, sdf_cells
@@ -229,18 +229,9 @@ class NPFieldMPC:
         if inside.any():
             m[inside] = min_sdf_under_footprint(sdf, g.resolution, self.footprint, poses[inside])
         m = m.reshape(len(X) - 1, sub).min(axis=1)  # (N,) worst sample up to each stage
-        d_stage = np.full(len(X) - 1, np.inf)
-        if len(obstacles):
-            n = len(X) - 1
-            rob = np.stack([transform_points(self.footprint, X[k + 1, :3]) for k in range(n)])  # (N, K, 2)
-            times = np.arange(1, n + 1) * self.cfg.dt
-            boxes, robs = [], []
-            for o in obstacles.obstacles:
-                box = rectangle_polygon(o.length, o.width)
-                boxes += [transform_points(box, p) for p in o.pose_at(times)]
-                robs.append(rob)
-            d = polygon_distances(np.concatenate(robs), np.stack(boxes)).reshape(len(obstacles), n)  # (M, N)
-            d_stage = d.min(axis=0)
+        n = len(X) - 1
+        rob = np.stack([transform_points(self.footprint, X[k + 1, :3]) for k in range(n)])  # (N, K, 2)
+        d_stage = obstacles.footprint_distances(rob, np.arange(1, n + 1) * self.cfg.dt)  # (N,)
         bad = (m <= self.cfg.safety_margin_cells) | (d_stage <= 0.0)
         first = int(np.argmax(bad)) + 1 if bad.any() else None
         return not bad.any(), float(m.min()), float(d_stage.min()), first

@@ -28,7 +28,7 @@ def grid_from_msg(msg: OccupancyGrid, topic: str = "map") -> GridMap:
     q = o.orientation
     if not all(math.isfinite(v) for v in (o.position.x, o.position.y, q.x, q.y, q.z, q.w)):
         raise RosInterfaceError("%s: origin is not finite" % topic)
-    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    yaw = _yaw(q)
     if abs(yaw) > 1e-6:
         raise RosInterfaceError("%s: rotated grid origins (yaw %.3f) are not supported" % (topic, yaw))
     data = np.frombuffer(bytes(bytearray(np.asarray(msg.data, dtype=np.int8).tobytes())), dtype=np.int8)
@@ -56,11 +56,15 @@ def quaternion_from_yaw(yaw: float) -> Quaternion:
     return Quaternion(0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
 
 
+def _yaw(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
 def yaw_from_quaternion(q, where: str = "orientation") -> float:
     vals = (q.x, q.y, q.z, q.w)
     if not all(math.isfinite(v) for v in vals) or sum(v * v for v in vals) < 1e-12:
         raise RosInterfaceError("%s: quaternion is not finite or has zero norm" % where)
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return _yaw(q)
 
 
 def obstacle_msg(obstacle_id: int, x: float, y: float, yaw: float, vx: float, vy: float, length: float,

@@ -7,8 +7,8 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Bool
 
-from npfield_ros1.config import from_dict
 from npfield_ros1.husky import HuskyShim, HuskyShimConfig
+from npfield_ros1.ros.node import run
 
 
 class HuskyShimNode:
@@ -42,12 +42,4 @@ class HuskyShimNode:
 
 
 def main():
-    rospy.init_node("husky_shim")
-    params = {k: v for k, v in rospy.get_param("~", {}).items() if k in HuskyShimConfig.__dataclass_fields__}
-    try:
-        node = HuskyShimNode(from_dict(HuskyShimConfig, params, rospy.get_name()))
-    except Exception as exc:
-        rospy.logfatal("husky_shim: %s" % exc)
-        raise SystemExit(2)
-    rospy.spin()
-    return node
+    return run("husky_shim", HuskyShimConfig, HuskyShimNode)

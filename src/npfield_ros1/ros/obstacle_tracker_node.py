@@ -17,14 +17,15 @@ import tf2_ros
 from geometry_msgs.msg import Point
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import ColorRGBA, UInt32
+from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from npfield_ros1.config import ConfigError, from_dict
+from npfield_ros1.config import ConfigError
 from npfield_ros1.maps import MapError
 from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import grid_from_msg, obstacle_msg, quaternion_from_yaw, scan_from_msg, yaw_from_quaternion
 from npfield_ros1.ros.errors import RosInterfaceError
+from npfield_ros1.ros.node import Rejections, run
 from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError
 
 
@@ -44,21 +45,17 @@ class ObstacleTrackerNode:
     def __init__(self, cfg: TrackerNodeConfig):
         self.cfg = cfg
         self.tracker = ObstacleTracker(cfg.tracker)
-        self.rejected = 0
         self.buffer = tf2_ros.Buffer(rospy.Duration(10.0))
         self.listener = tf2_ros.TransformListener(self.buffer)
         self.pub = rospy.Publisher("obstacles", DynamicObstacleArray, queue_size=2)
         self.pub_markers = rospy.Publisher("~markers", MarkerArray, queue_size=2)
-        self.pub_rejected = rospy.Publisher("~rejected", UInt32, queue_size=1, latch=True)
-        self.pub_rejected.publish(UInt32(0))
+        self.rejections = Rejections("obstacle_tracker")
         self.sub_map = rospy.Subscriber("map", OccupancyGrid, self.on_map, queue_size=1)
         self.sub_scan = rospy.Subscriber("front/scan", LaserScan, self.on_scan, queue_size=1)
         self._last_ids = set()
 
     def _reject(self, what: str, exc) -> None:
-        self.rejected += 1
-        self.pub_rejected.publish(UInt32(self.rejected))
-        rospy.logwarn_throttle(5.0, "obstacle_tracker: rejected %s (%d so far): %s" % (what, self.rejected, exc))
+        self.rejections("rejected %s: %s" % (what, exc))
 
     def on_map(self, msg: OccupancyGrid):
         try:
@@ -134,18 +131,5 @@ class ObstacleTrackerNode:
         self.pub_markers.publish(markers)
 
 
-def read_config() -> TrackerNodeConfig:
-    params = rospy.get_param("~", {})
-    params = {k: v for k, v in params.items() if k in TrackerNodeConfig.__dataclass_fields__}
-    return from_dict(TrackerNodeConfig, params, rospy.get_name())
-
-
 def main():
-    rospy.init_node("obstacle_tracker")
-    try:
-        node = ObstacleTrackerNode(read_config())
-    except Exception as exc:
-        rospy.logfatal("obstacle_tracker: %s" % exc)
-        raise SystemExit(2)
-    rospy.spin()
-    return node
+    return run("obstacle_tracker", TrackerNodeConfig, ObstacleTrackerNode)

@@ -10,17 +10,17 @@ from dataclasses import dataclass
 
 import rospy
 from nav_msgs.msg import OccupancyGrid
-from std_msgs.msg import UInt32
 
 import numpy as np
 
-from npfield_ros1.config import ConfigError, from_dict
+from npfield_ros1.config import ConfigError
 from npfield_ros1.geometry import load_footprints
 from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS
 from npfield_ros1.maps import MapError, resample
 from npfield_ros1.potential import PotentialConfig, PotentialError, potential_field
 from npfield_ros1.ros.conversions import grid_from_msg, msg_from_grid
 from npfield_ros1.ros.errors import RosInterfaceError
+from npfield_ros1.ros.node import Rejections, run
 
 
 
@@ -46,10 +46,8 @@ class ReferencePotentialNode:
         if cfg.footprint not in fps:
             raise ConfigError("~footprint: %r not in %s (known: %s)" % (cfg.footprint, cfg.footprints_file, ", ".join(fps)))
         self.polygon = fps[cfg.footprint].polygon
-        self.rejected = 0
         self.pub = rospy.Publisher("~potential", OccupancyGrid, queue_size=1, latch=True)
-        self.pub_rejected = rospy.Publisher("~rejected", UInt32, queue_size=1, latch=True)
-        self.pub_rejected.publish(UInt32(0))
+        self.reject = Rejections("reference_potential")
         self.sub = rospy.Subscriber("map", OccupancyGrid, self.on_map, queue_size=1)
 
     def on_map(self, msg: OccupancyGrid):
@@ -57,27 +55,11 @@ class ReferencePotentialNode:
             gmap = resample(grid_from_msg(msg, self.sub.resolved_name), self.cfg.resolution)
             field = potential_field(gmap.data, gmap.resolution, self.polygon, self.cfg.heading, self.cfg.potential)
         except (RosInterfaceError, MapError, PotentialError) as exc:
-            self.rejected += 1
-            rospy.logwarn_throttle(5.0, "reference_potential: rejected map: %s" % exc)
-            self.pub_rejected.publish(UInt32(self.rejected))
+            self.reject("rejected map: %s" % exc)
             return
         values = np.rint(field * 100.0).astype(np.int8)
         self.pub.publish(msg_from_grid(values, gmap.resolution, gmap.origin, msg.header.frame_id, msg.header.stamp))
 
 
-def read_config() -> ReferencePotentialConfig:
-    """The node's private parameters into its config (only nodes read the parameter server)."""
-    params = rospy.get_param("~", {})
-    params = {k: v for k, v in params.items() if k in ReferencePotentialConfig.__dataclass_fields__}
-    return from_dict(ReferencePotentialConfig, params, rospy.get_name())
-
-
 def main():
-    rospy.init_node("reference_potential")
-    try:
-        node = ReferencePotentialNode(read_config())
-    except Exception as exc:  # a bad parameter: say which and exit non-zero
-        rospy.logfatal("reference_potential: %s" % exc)
-        raise SystemExit(2)
-    rospy.spin()
-    return node
+    return run("reference_potential", ReferencePotentialConfig, ReferencePotentialNode)

@@ -27,9 +27,10 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Bool, Float64, UInt32
 
-from npfield_ros1.config import ConfigError, from_dict
+from npfield_ros1.config import ConfigError
 from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import msg_from_grid, obstacle_msg, quaternion_from_yaw
+from npfield_ros1.ros.node import Rejections, run
 from npfield_ros1.sim.mapping import GlobalMapConfig, LocalGridConfig, cartographer_grid, local_grid, rtabmap_grid
 from npfield_ros1.sim.world import SimWorld, WorldConfig
 
@@ -67,6 +68,14 @@ def _tf(parent, child, pose, stamp) -> TransformStamped:
     return t
 
 
+def _pose_stamped(frame, pose, stamp) -> PoseStamped:
+    p = PoseStamped()
+    p.header.stamp, p.header.frame_id = stamp, frame
+    p.pose.position.x, p.pose.position.y = pose[0], pose[1]
+    p.pose.orientation = quaternion_from_yaw(pose[2])
+    return p
+
+
 class _Every:
     """Fires at most once per period of the world's clock."""
 
@@ -85,13 +94,11 @@ class SimNode:
         self.cfg = cfg
         self.world = SimWorld(cfg.world)
         self.lock = threading.Lock()
-        self.rejected = 0
         w = cfg.world
         self.pub_wheel = rospy.Publisher("husky_velocity_controller/odom", Odometry, queue_size=5)
         self.pub_filtered = rospy.Publisher("odometry/filtered", Odometry, queue_size=5)
         self.pub_scan = rospy.Publisher("front/scan", LaserScan, queue_size=2)
-        self.pub_rejected = rospy.Publisher("~rejected", UInt32, queue_size=1, latch=True)
-        self.pub_rejected.publish(UInt32(0))
+        self.reject = Rejections("husky_sim", period=2.0)
         gt = "~ground_truth/"
         self.pub_gt_pose = rospy.Publisher(gt + "pose", PoseStamped, queue_size=2)
         self.pub_gt_walkers = rospy.Publisher(gt + "walkers", DynamicObstacleArray, queue_size=2)
@@ -110,7 +117,6 @@ class SimNode:
             self.pub_map = rospy.Publisher("rtabmap/grid_map", OccupancyGrid, queue_size=1, latch=True)
             self.pub_pose = rospy.Publisher("rtabmap/localization_pose", PoseWithCovarianceStamped, queue_size=5)
             self.pub_local = rospy.Publisher("rtabmap_local/grid_map", OccupancyGrid, queue_size=1)
-        self._map_values = self.global_grid.data
         self.due = {"odom": _Every(cfg.odom_rate), "scan": _Every(w.laser.rate), "pose": _Every(cfg.pose_rate),
                     "loc": _Every(cfg.localization_rate), "map": _Every(1.0 / cfg.map_period),
                     "gt": _Every(cfg.ground_truth_rate), "local": _Every(cfg.local_grid.rate)}
@@ -123,9 +129,7 @@ class SimNode:
         with self.lock:
             ok = self.world.command(msg.linear.x, msg.angular.z)
         if not ok:
-            self.rejected += 1
-            self.pub_rejected.publish(UInt32(self.rejected))
-            rospy.logwarn_throttle(2.0, "husky_sim: dropped a non-finite cmd_vel (%d so far)" % self.rejected)
+            self.reject("dropped a non-finite cmd_vel")
 
     def on_tick(self, _event):
         now = rospy.get_time()
@@ -156,11 +160,7 @@ class SimNode:
         if self.due["pose"].due(t):
             self.tf.sendTransform(_tf(cfg.map_frame, cfg.odom_frame, w.map_to_odom, stamp))
             if cfg.map_source == "cartographer":
-                p = PoseStamped()
-                p.header.stamp, p.header.frame_id = stamp, cfg.map_frame
-                p.pose.position.x, p.pose.position.y = w.pose[0], w.pose[1]
-                p.pose.orientation = quaternion_from_yaw(w.pose[2])
-                self.pub_pose.publish(p)
+                self.pub_pose.publish(_pose_stamped(cfg.map_frame, w.pose, stamp))
         if cfg.map_source == "rtabmap" and self.due["loc"].due(t):
             p = PoseWithCovarianceStamped()
             p.header.stamp, p.header.frame_id = stamp, cfg.map_frame
@@ -184,11 +184,7 @@ class SimNode:
                 lg = local_grid(cfg.local_grid, w.laser_pose(), w.cfg.laser.angles, ranges, w.cfg.laser.range_max)
                 self.pub_local.publish(msg_from_grid(lg.data, lg.resolution, lg.origin, cfg.map_frame, stamp))
         if self.due["gt"].due(t):
-            p = PoseStamped()
-            p.header.stamp, p.header.frame_id = stamp, cfg.map_frame
-            p.pose.position.x, p.pose.position.y = w.pose[0], w.pose[1]
-            p.pose.orientation = quaternion_from_yaw(w.pose[2])
-            self.pub_gt_pose.publish(p)
+            self.pub_gt_pose.publish(_pose_stamped(cfg.map_frame, w.pose, stamp))
             arr = DynamicObstacleArray()
             arr.header.stamp, arr.header.frame_id = stamp, cfg.map_frame
             arr.obstacles = [obstacle_msg(o.id, o.x, o.y, o.theta, o.vx, o.vy, o.length, o.width, arr.header)
@@ -218,18 +214,5 @@ def _diag6(*d):
     return c
 
 
-def read_config() -> SimNodeConfig:
-    params = rospy.get_param("~", {})
-    params = {k: v for k, v in params.items() if k in SimNodeConfig.__dataclass_fields__}
-    return from_dict(SimNodeConfig, params, rospy.get_name())
-
-
 def main():
-    rospy.init_node("husky_sim")
-    try:
-        node = SimNode(read_config())
-    except Exception as exc:
-        rospy.logfatal("husky_sim: %s" % exc)
-        raise SystemExit(2)
-    rospy.spin()
-    return node
+    return run("husky_sim", SimNodeConfig, SimNode)

@@ -8,9 +8,8 @@ from typing import List
 
 import numpy as np
 
-from npfield_ros1.geometry import MovingObstacle, ObstacleSet, rectangle_polygon, transform_points, validate_polygon
+from npfield_ros1.geometry import MovingObstacle, ObstacleSet, transform_points, validate_polygon
 from npfield_ros1.geometry.kinematics import HUSKY_MAX_A, HUSKY_MAX_W, rk4_step
-from npfield_ros1.geometry.polygon import polygon_distances
 from npfield_ros1.maps import GridMap
 from npfield_ros1.planners import RobotState, World, create_planner
 from npfield_ros1.potential import min_sdf_under_footprint, occupancy_mask, sdf_cells
@@ -54,12 +53,7 @@ def run_episode(local_planner, grid: GridMap, start, goal, obstacles: List[Movin
         local_pose = (s[0] - grid.origin[0], s[1] - grid.origin[1], s[2])
         m = float(min_sdf_under_footprint(sdf, grid.resolution, poly, [local_pose])[0])
         min_sdf = min(min_sdf, m)
-        if len(now):
-            robot_poly = transform_points(poly, s[:3])
-            walkers = np.stack([transform_points(rectangle_polygon(o.length, o.width), (o.x, o.y, o.theta))
-                                for o in now.obstacles])
-            min_obs = min(min_obs, float(polygon_distances(np.broadcast_to(robot_poly, (len(now),) + robot_poly.shape),
-                                                           walkers).min()))
+        min_obs = min(min_obs, float(now.footprint_distances(transform_points(poly, s[:3])[None], [0.0])[0]))
         if m < 0 or min_obs <= 0.0:
             collided = True
             if stop_on_collision:

@@ -14,8 +14,8 @@ from typing import List, Optional
 import numpy as np
 
 from npfield_ros1.config import ConfigError
-from npfield_ros1.geometry import ObstacleSet, load_footprints, rectangle_polygon, transform_points
-from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS, polygon_distance
+from npfield_ros1.geometry import ObstacleSet, load_footprints, transform_points
+from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS
 from npfield_ros1.husky import HuskyShim, HuskyShimConfig
 from npfield_ros1.maps import GridMap, city_map, load_map, office_map
 from npfield_ros1.potential import min_sdf_under_footprint, occupancy_mask, sdf_cells
@@ -184,10 +184,5 @@ class SimWorld:
         """Footprint to the nearest walker or occupied cell [m] (0: touching)."""
         static = max(0.0, self._static_sdf(self.pose) * self.grid.resolution)
         robot = transform_points(self.footprint, self.pose)
-        best = static
-        for o in self.obstacles().obstacles:
-            if math.hypot(o.x - self.pose[0], o.y - self.pose[1]) - o.radius - 1.5 > best:
-                continue
-            box = transform_points(rectangle_polygon(o.length, o.width), (o.x, o.y, o.theta))
-            best = min(best, polygon_distance(robot, box))
-        return best
+        # obstacles() already places the walkers at self.t: their t = 0.
+        return min(static, float(self.obstacles().footprint_distances(robot[None], [0.0])[0]))

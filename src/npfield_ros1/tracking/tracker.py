@@ -212,10 +212,15 @@ class ObstacleTracker:
         return out
 
     # -- the cycle ----------------------------------------------------------------------
-    def _centre(self, pts: np.ndarray, sensor_xy, heading: Optional[float]) -> np.ndarray:
+    @staticmethod
+    def _view(pts: np.ndarray, sensor_xy):
+        """Cluster centroid (2,) and the unit direction (2,) from the sensor to it."""
         centroid = pts.mean(axis=0)
         view = centroid - np.asarray(sensor_xy, dtype=float)
-        view = view / max(1e-9, float(np.hypot(*view)))
+        return centroid, view / max(1e-9, float(np.hypot(*view)))
+
+    def _centre(self, pts: np.ndarray, sensor_xy, heading: Optional[float]) -> np.ndarray:
+        centroid, view = self._view(pts, sensor_xy)
         if heading is None:
             return centroid + self._unknown_depth * view
         return centroid - visible_offset(self.cfg.length, self.cfg.width, heading, view)
@@ -225,8 +230,7 @@ class ObstacleTracker:
         would look (partly occluded, or cut by the field of view), since its centroid then
         slides along the visible face."""
         cfg = self.cfg
-        view = pts.mean(axis=0) - np.asarray(sensor_xy, dtype=float)
-        view = view / max(1e-9, float(np.hypot(*view)))
+        _, view = self._view(pts, sensor_xy)
         a = heading - math.atan2(view[1], view[0])
         expected = cfg.length * abs(math.sin(a)) + cfg.width * abs(math.cos(a))
         across = np.array([-view[1], view[0]])

@@ -1,0 +1,42 @@
+"""What every node shares: private parameters into its config, the start-up that turns a
+bad parameter into a fatal log and exit code 2, and the latched ``~rejected`` counter for
+malformed input."""
+
+import rospy
+from std_msgs.msg import UInt32
+
+from npfield_ros1.config import from_dict
+
+
+def private_config(cls):
+    """The node's private parameters that ``cls`` knows into ``cls`` (validated; only nodes
+    read the parameter server). Other keys under ``~`` belong to roslaunch and are skipped."""
+    params = {k: v for k, v in rospy.get_param("~", {}).items() if k in cls.__dataclass_fields__}
+    return from_dict(cls, params, rospy.get_name())
+
+
+def run(name: str, config_cls, node_cls):
+    """init_node, read the config, construct the one node object, spin."""
+    rospy.init_node(name)
+    try:
+        node = node_cls(private_config(config_cls))
+    except Exception as exc:  # a bad parameter or file: say which and exit non-zero
+        rospy.logfatal("%s: %s" % (name, exc))
+        raise SystemExit(2)
+    rospy.spin()
+    return node
+
+
+class Rejections:
+    """Counts malformed input on the latched ``~rejected`` (std_msgs/UInt32) and logs it,
+    throttled, without letting it stop the node."""
+
+    def __init__(self, node: str, period: float = 5.0):
+        self.node, self.period, self.count = node, period, 0
+        self.pub = rospy.Publisher("~rejected", UInt32, queue_size=1, latch=True)
+        self.pub.publish(UInt32(0))
+
+    def __call__(self, message: str) -> None:
+        self.count += 1
+        self.pub.publish(UInt32(self.count))
+        rospy.logwarn_throttle(self.period, "%s: %s (%d so far)" % (self.node, message, self.count))
