@@ -168,10 +168,12 @@ class TestSimInterfaces(unittest.TestCase):
             self.cmd.publish(back)
             time.sleep(0.05)
         self.assertIsNotNone(self.collision.wait(lambda m: m.data, 1.0), "no collision flag against the wall")
-        self.assertGreaterEqual(self.collisions.wait().data, 1)
+        # The flag, the count and the clearance are published in one ground-truth cycle but
+        # arrive separately: wait for that cycle's count and clearance, not the newest ones.
+        self.assertIsNotNone(self.collisions.wait(lambda m: m.data >= 1, 1.0), "contact not counted")
         gx, _, _ = self._gt()
         self.assertGreater(gx - 0.5, 0.0, "the wall stops the base")
-        self.assertLess(self.clearance.wait().data, 0.05)
+        self.assertIsNotNone(self.clearance.wait(lambda m: m.data < 0.05, 1.0), "clearance not ~0 in contact")
 
 
 if __name__ == "__main__":
