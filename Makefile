@@ -70,15 +70,18 @@ bench: setup
 	$(RUN) python benchmarks/bench_models.py
 	$(RUN) python benchmarks/bench_closed_loop.py
 
-# Retrain the shipped weights (CPU, about 3 h on 2 cores; see config/train.yaml): dataset, three variants, metrics.
+# Retrain the shipped weights (CPU, about 1.5 h on 2 cores; see config/train.yaml): dataset, the
+# three variants (two side by side, one core each), metrics.
 train: setup
 	$(RUN) npfield dataset generate --out $(ROOT)/data/npfield --overwrite --quiet
-	@for v in dynamic_mlp static_mlp gpt; do \
-	  bash -c '$(RUN) npfield train --variant '$$v' --data $(ROOT)/data/npfield --out $(ROOT)/models/work_'$$v'.pt --quiet' && \
-	  cp $(ROOT)/models/work_$$v.pt $(ROOT)/models/$$v.pt && \
-	  bash -c '$(RUN) python -c "from npfield_ros1.models.train import strip_train_state as s; s(\"$(ROOT)/models/'$$v'.pt\")"' || exit 1; \
-	done
+	$(MAKE) -j2 train-dynamic_mlp train-gpt
+	$(MAKE) train-static_mlp
 	$(RUN) python benchmarks/bench_models.py
+
+train-%:
+	$(RUN) npfield train --variant $* --data $(ROOT)/data/npfield --out $(ROOT)/models/work_$*.pt --quiet
+	cp $(ROOT)/models/work_$*.pt $(ROOT)/models/$*.pt
+	$(RUN) python -c "from npfield_ros1.models.train import strip_train_state as s; s('$(ROOT)/models/$*.pt')"
 
 clean:
 	rm -rf $(WS) out

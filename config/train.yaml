@@ -16,16 +16,16 @@ common:
   val_frames: 64
   seed: 0
   amp: false                # bf16 autocast, only on a CUDA device
-  threads: 2
+  threads: 1                # `make train` runs two variants side by side, one core each
 # The shipped weights: each variant trained with `steps` below, the MLPs at 3000 and the GPT
 # at 2000 first, then resumed with --steps to these counts (the cosine schedule re-spans the
 # new count from where it stood: a warm restart). About 1.2 h (DynamicMLP), 0.5 h
 # (StaticMLP) and 1.3 h (GPT; the last 4000 steps on two threads) of CPU each.
 static_mlp:
-  steps: 6000
+  steps: 4000
 dynamic_mlp:
-  steps: 15000
+  steps: 10000
 gpt:
-  steps: 10000              # a GPT step costs ~2-3x an MLP step on the CPU
+  steps: 10000              # a GPT step costs ~2x an MLP step on the CPU
   queries_per_frame: 32     # 21 tokens per query: keep a step at about 1000 queries on a CPU
   lr: 0.001

@@ -69,8 +69,14 @@ def load_model(path, variant: str = None, device: str = "cpu"):
         raise ModelError("%s: unknown variant %r in checkpoint" % (path, v))
     if variant is not None and v != variant:
         raise ModelError("%s: checkpoint is variant %r, expected %r" % (path, v, variant))
+    conf = blob["config"]
+    enc = conf.get("encoder", {})
+    if "sdf_input" not in enc:
+        # Written before the distance channel and footprint probes existed: one probe at the
+        # pose and no distance input is exactly that architecture.
+        conf = dict(conf, encoder=dict(enc, sdf_input=False, probe_x=[0.0], probe_y=[0.0]))
     try:
-        cfg = from_dict(VARIANTS[v][1], blob["config"], "%s:config" % path)
+        cfg = from_dict(VARIANTS[v][1], conf, "%s:config" % path)
     except ConfigError as exc:
         raise ModelError(str(exc)) from None
     model = build_model(v, cfg)

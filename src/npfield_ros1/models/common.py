@@ -7,10 +7,15 @@ metres from the window's lower-left corner, 0..S*res; headings in radians.
 
 import math
 from dataclasses import dataclass
+from typing import Tuple
 
+import numpy as np
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
+
+from npfield_ros1.models.errors import ModelError
+from npfield_ros1.potential import occupancy_mask, sdf_cells
 
 
 @dataclass
@@ -24,6 +29,26 @@ class EncoderConfig:
     map_embed: int = 128  # global map embedding width
     fp_embed: int = 32  # footprint embedding width
     fourier: int = 4  # octaves of Fourier features of (x, y): sharp fields need high frequencies
+    # The CNN also sees the sub-map's distance transform (one OpenCV call per frame): a
+    # 13 x 13 feature map cannot rebuild distances to 0.1 m, which near-obstacle accuracy needs.
+    sdf_input: bool = True
+    # Probe points [m, base_link] where the heads sample the map features (and the full-
+    # resolution distance transform): a grid spanning both Husky footprints, rotated with
+    # the pose, so a head sees what lies under each part of the footprint, not only the centre.
+    probe_x: Tuple[float, ...] = (-0.45, 0.0, 0.45, 0.9)
+    probe_y: Tuple[float, ...] = (-0.3, 0.0, 0.3)
+
+    def __post_init__(self):
+        if not self.probe_x or not self.probe_y:
+            raise ModelError("encoder.probe_x and probe_y need at least one offset each (0.0 = the pose itself)")
+
+    @property
+    def n_probes(self) -> int:
+        return len(self.probe_x) * len(self.probe_y)
+
+    def probe_width(self) -> int:
+        """Features per query from the probes: C map channels (+1 distance) at each probe."""
+        return self.n_probes * (self.channels + int(self.sdf_input))
 
 
 # Obstacle state the dynamic variants get when a scene has no moving obstacle: far outside
@@ -31,10 +56,25 @@ class EncoderConfig:
 NO_OBSTACLE = (-5.0, -5.0, 0.0)
 
 
+SDF_CLIP = (-5.0, 30.0)  # cells: beyond 3 m the potential is flat; inside walls only the sign matters
+
+
 def grid_channels(grid: torch.Tensor) -> torch.Tensor:
     """(B, S, S) int8 occupancy values -> (B, 2, S, S) float: occupied, unknown."""
     g = grid.to(torch.int16)
     return torch.stack([(g >= 50).float(), (g < 0).float()], dim=1)
+
+
+def distance_channel(grid: torch.Tensor) -> torch.Tensor:
+    """(B, S, S) int8 occupancy -> (B, 1, S, S) clipped signed distance [10 cells = 1].
+
+    The reference potential's own SDF (unknown counts as occupied), computed with OpenCV
+    on the CPU: the grid is an input, never differentiated, so leaving torch is harmless.
+    """
+    g = grid.detach().cpu().numpy()
+    out = np.stack([sdf_cells(occupancy_mask(f, True, 50)) for f in g])  # (B, S, S) cells, +inf if empty
+    out = np.clip(out, *SDF_CLIP) / 10.0
+    return torch.from_numpy(out.astype(np.float32)).unsqueeze(1).to(grid.device)
 
 
 class MapEncoder(nn.Module):
@@ -47,8 +87,9 @@ class MapEncoder(nn.Module):
     def __init__(self, cfg: EncoderConfig):
         super().__init__()
         c = cfg.channels
+        self.sdf_input = cfg.sdf_input
         self.cnn = nn.Sequential(
-            nn.Conv2d(2, c // 2, 3, padding=1), nn.GELU(),
+            nn.Conv2d(2 + int(cfg.sdf_input), c // 2, 3, padding=1), nn.GELU(),
             nn.Conv2d(c // 2, c, 3, stride=2, padding=1), nn.GELU(),  # 25 x 25
             nn.Conv2d(c, c, 3, stride=2, padding=1), nn.GELU(),  # 13 x 13
             nn.Conv2d(c, c, 3, padding=1), nn.GELU(),  # widens the receptive field to ~2 m at low cost
@@ -63,14 +104,19 @@ class MapEncoder(nn.Module):
         nn.init.normal_(self.pos, std=0.02)
 
     def forward(self, grid: torch.Tensor):
-        f = self.cnn(grid_channels(grid))  # (B, C, s, s)
+        """grid (B, S, S) -> feature map (B, C, s, s), embedding (B, E), distance (B, 1, S, S) or None."""
+        x = grid_channels(grid)  # (B, 2, S, S)
+        sdf = distance_channel(grid) if self.sdf_input else None
+        if sdf is not None:
+            x = torch.cat([x, sdf], dim=1)
+        f = self.cnn(x)  # (B, C, s, s)
         b, c, s, _ = f.shape
         t = f.flatten(2).transpose(1, 2) + self.pos  # (B, s*s, C)
         h = self.ln1(t)
         t = t + self.attn(h, h, h, need_weights=False)[0]
         t = t + self.mlp(self.ln2(t))
         fmap = t.transpose(1, 2).reshape(b, c, s, s)  # (B, C, s, s)
-        return fmap, self.proj(t.mean(dim=1))  # (B, C, s, s), (B, E)
+        return fmap, self.proj(t.mean(dim=1)), sdf
 
 
 class FootprintEncoder(nn.Module):
@@ -145,6 +191,144 @@ def sample_local(fmap: torch.Tensor, xy: torch.Tensor, window_m: float) -> torch
     return out[:, :, 0].transpose(1, 2)  # (B, Q, C)
 
 
+def probe_points(poses: torch.Tensor, offsets: torch.Tensor) -> torch.Tensor:
+    """Probe positions of each pose: poses (B, Q, 3) [m, rad], offsets (K, 2) base_link [m]
+    -> (B, Q, K, 2) sub-map frame [m]. Differentiable in the heading, so the Jacobian's
+    theta column sees the footprint sweep."""
+    c, s = torch.cos(poses[..., 2:3]), torch.sin(poses[..., 2:3])  # (B, Q, 1)
+    ox, oy = offsets[:, 0], offsets[:, 1]  # (K,)
+    x = poses[..., 0:1] + c * ox - s * oy
+    y = poses[..., 1:2] + s * ox + c * oy
+    return torch.stack([x, y], dim=-1)
+
+
+def probe_features(enc, poses: torch.Tensor, offsets: torch.Tensor, window_m: float) -> torch.Tensor:
+    """Map features under the footprint: (B, Q, K * (C [+ 1])) from the encoding ``enc``.
+
+    Each probe samples the attended feature map (C channels, ~0.4 m cells) and, when the
+    encoder has it, the full-resolution distance transform (1 channel, 0.1 m cells).
+    """
+    b, q, _ = poses.shape
+    pts = probe_points(poses, offsets).reshape(b, -1, 2)  # (B, Q*K, 2)
+    feats = [sample_local(enc["fmap"], pts, window_m)]  # (B, Q*K, C)
+    if enc.get("sdf") is not None:
+        feats.append(sample_local(enc["sdf"], pts, window_m))  # (B, Q*K, 1)
+    return torch.cat(feats, -1).reshape(b, q, -1)
+
+
+# -- Forward-mode Jacobians -------------------------------------------------------------
+# The MLP variants' exact Jacobian w.r.t. the pose is propagated forward by hand: a "dual"
+# is (value (B, Q, *F), tangent (B, Q, 3, *F)), the tangent holding d/dx, d/dy, d/dtheta.
+# Three input directions make this several times cheaper than H reverse passes, and
+# torch's own forward AD lacks grid_sample (see the README's latency table).
+
+
+def gelu_grad(z: torch.Tensor) -> torch.Tensor:
+    """Derivative of the exact (erf) GELU that nn.GELU computes."""
+    return 0.5 * (1.0 + torch.erf(z * (1.0 / math.sqrt(2.0)))) + z * torch.exp(-0.5 * z * z) * (1.0 / math.sqrt(2.0 * math.pi))
+
+
+def sample_local_grad(fmap: torch.Tensor, xy: torch.Tensor, window_m: float):
+    """What :func:`sample_local` returns, with its spatial derivatives.
+
+    fmap (B, C, s, s); xy (B, P, 2) metres -> value, d/dx, d/dy, each (B, P, C) (per metre).
+    Same bilinear rule as grid_sample(align_corners=False, padding_mode="border"): the
+    derivative is zero where the border clamps the coordinate.
+    """
+    b, c, sh, sw = fmap.shape
+    u = xy[..., 0] * (sw / window_m) - 0.5  # (B, P) pixel coordinates
+    v = xy[..., 1] * (sh / window_m) - 0.5
+    in_u = ((u > 0) & (u < sw - 1)).to(fmap.dtype)
+    in_v = ((v > 0) & (v < sh - 1)).to(fmap.dtype)
+    u, v = u.clamp(0, sw - 1), v.clamp(0, sh - 1)
+    u0, v0 = u.floor().clamp(max=sw - 2), v.floor().clamp(max=sh - 2)
+    wu, wv = (u - u0).unsqueeze(-1), (v - v0).unsqueeze(-1)  # (B, P, 1)
+    flat = fmap.flatten(2).transpose(1, 2)  # (B, s*s, C)
+    i00 = (v0 * sw + u0).long()  # (B, P)
+
+    def at(i):
+        return torch.gather(flat, 1, i.unsqueeze(-1).expand(-1, -1, c))  # (B, P, C)
+
+    f00, f01, f10, f11 = at(i00), at(i00 + 1), at(i00 + sw), at(i00 + sw + 1)
+    bottom, top = f00 + wu * (f01 - f00), f10 + wu * (f11 - f10)
+    val = bottom + wv * (top - bottom)
+    d_u = (f01 - f00) + wv * ((f11 - f10) - (f01 - f00))
+    d_v = top - bottom
+    return val, d_u * (in_u.unsqueeze(-1) * (sw / window_m)), d_v * (in_v.unsqueeze(-1) * (sh / window_m))
+
+
+def probe_features_dual(enc, poses: torch.Tensor, offsets: torch.Tensor, window_m: float):
+    """:func:`probe_features` as a dual: (B, Q, K*C'), (B, Q, 3, K*C')."""
+    b, q, _ = poses.shape
+    k = offsets.shape[0]
+    pts = probe_points(poses, offsets).reshape(b, -1, 2)  # (B, Q*K, 2)
+    parts = [sample_local_grad(enc["fmap"], pts, window_m)]
+    if enc.get("sdf") is not None:
+        parts.append(sample_local_grad(enc["sdf"], pts, window_m))
+    val, gx, gy = (torch.cat([p[i] for p in parts], -1).reshape(b, q, k, -1) for i in range(3))  # (B, Q, K, C')
+    c, s = torch.cos(poses[..., 2:3]), torch.sin(poses[..., 2:3])  # (B, Q, 1)
+    ox, oy = offsets[:, 0], offsets[:, 1]
+    dpx, dpy = -s * ox - c * oy, c * ox - s * oy  # d(probe)/dtheta: (B, Q, K)
+    gth = gx * dpx.unsqueeze(-1) + gy * dpy.unsqueeze(-1)
+    return val.reshape(b, q, -1), torch.stack([gx, gy, gth], 2).reshape(b, q, 3, -1)
+
+
+def pose_features_dual(poses: torch.Tensor, window_m: float, octaves: int):
+    """:func:`pose_features` as a dual."""
+    a = 2.0 / window_m
+    xy = poses[..., :2] * a - 1.0  # (B, Q, 2)
+    th = poses[..., 2:3]
+    s, c = torch.sin(th), torch.cos(th)
+    ex = xy.new_tensor([a, 0.0])
+    ey = xy.new_tensor([0.0, a])
+    zero2, zero1 = torch.zeros_like(xy), torch.zeros_like(th)
+
+    def xy_dual(value, deriv):  # an elementwise function of the scaled (x, y)
+        return value, torch.stack([deriv * ex, deriv * ey, zero2], 2)
+
+    vals, tans = [], []
+    for v, t in [xy_dual(xy, torch.ones_like(xy)),
+                 (s, torch.stack([zero1, zero1, c], 2)), (c, torch.stack([zero1, zero1, -s], 2))]:
+        vals.append(v)
+        tans.append(t)
+    for k in range(octaves):
+        f = math.pi * 2 ** k
+        for v, t in [xy_dual(torch.sin(xy * f), torch.cos(xy * f) * f), xy_dual(torch.cos(xy * f), -torch.sin(xy * f) * f)]:
+            vals.append(v)
+            tans.append(t)
+    return torch.cat(vals, -1), torch.cat(tans, -1)
+
+
+def constant_dual(v: torch.Tensor):
+    """A pose-independent input: zero tangent. v (B, Q, F)."""
+    return v, v.new_zeros(v.shape[0], v.shape[1], 3, v.shape[2])
+
+
+def cat_duals(duals):
+    return torch.cat([d[0] for d in duals], -1), torch.cat([d[1] for d in duals], -1)
+
+
+def sequential_dual(seq: nn.Module, v: torch.Tensor, t: torch.Tensor, axis: int = 2):
+    """Push a dual through a stack of nn.Linear / nn.GELU (nested Sequentials allowed);
+    ``axis`` is where the tangent's 3 directions sit in ``t``."""
+    for m in seq.children():
+        if isinstance(m, nn.Sequential):
+            v, t = sequential_dual(m, v, t, axis)
+        elif isinstance(m, nn.Linear):
+            v, t = m(v), t @ m.weight.T
+        elif isinstance(m, nn.GELU):
+            v, t = F.gelu(v), t * gelu_grad(v).unsqueeze(axis)
+        else:
+            raise TypeError("no forward-mode rule for %s" % type(m).__name__)
+    return v, t
+
+
+def sigmoid_dual(v: torch.Tensor, t: torch.Tensor):
+    """Output layer: (B, Q, H), (B, Q, 3, H) logits -> potentials (B, Q, H), Jacobian (B, Q, H, 3)."""
+    y = torch.sigmoid(v)
+    return y, (t * (y * (1.0 - y)).unsqueeze(2)).transpose(2, 3)
+
+
 def mlp(sizes, act=nn.GELU):
     layers = []
     for i in range(len(sizes) - 1):
@@ -167,6 +351,8 @@ class PotentialModel(nn.Module):
         self.window = e.submap_size * e.resolution  # m, side of the sub-map
         self.map_enc = MapEncoder(e)
         self.fp_enc = FootprintEncoder(e)
+        px, py = torch.meshgrid(torch.tensor(e.probe_x), torch.tensor(e.probe_y), indexing="ij")
+        self.register_buffer("probes", torch.stack([px.ravel(), py.ravel()], -1).float(), persistent=False)  # (K, 2)
 
     def forward(self, grid, fp_img, poses, obstacle=None):
         """Training pass (what DistributedDataParallel wraps): potentials and occupancy logits."""
@@ -176,8 +362,15 @@ class PotentialModel(nn.Module):
 
     def encode(self, grid, fp_img):
         """grid (B, S, S) int8, fp_img (B, S, S) -> per-frame encoding: feature map, embeddings."""
-        fmap, g = self.map_enc(grid)
-        return {"fmap": fmap, "g": g, "fp": self.fp_enc(fp_img)}
+        fmap, g, sdf = self.map_enc(grid)
+        enc = {"fmap": fmap, "g": g, "fp": self.fp_enc(fp_img)}
+        if sdf is not None:
+            enc["sdf"] = sdf
+        return enc
+
+    def probe(self, enc, poses):
+        """(B, Q, 3) poses -> (B, Q, K * (C [+ 1])) features under the footprint."""
+        return probe_features(enc, poses, self.probes, self.window)
 
     def aux_logits(self, enc):
         return self.decoder(enc["g"])  # (B, S, S)

@@ -7,7 +7,8 @@ import torch
 import torch.nn as nn
 
 from npfield_ros1.models.common import (
-    EncoderConfig, PotentialModel, OccupancyDecoder, mlp, obstacle_features, pose_features, sample_local,
+    EncoderConfig, PotentialModel, OccupancyDecoder, cat_duals, constant_dual, gelu_grad, mlp, obstacle_features,
+    pose_features, pose_features_dual, probe_features_dual, sequential_dual, sigmoid_dual,
 )
 
 
@@ -34,30 +35,45 @@ class ParallelHeads(nn.Module):
         h = torch.nn.functional.gelu(torch.einsum("...i,hij->...hj", x, self.w1) + self.b1)
         return (h * self.w2).sum(-1) + self.b2
 
+    def dual(self, v, t):  # (B, Q, n_in), (B, Q, 3, n_in) -> logits (B, Q, H), (B, Q, 3, H)
+        z = torch.einsum("...i,hij->...hj", v, self.w1) + self.b1  # (B, Q, H, hidden)
+        tz = torch.einsum("...ci,hij->...chj", t, self.w1) * gelu_grad(z).unsqueeze(2)  # (B, Q, 3, H, hidden)
+        return (torch.nn.functional.gelu(z) * self.w2).sum(-1) + self.b2, (tz * self.w2).sum(-1)
+
 
 class DynamicMLP(PotentialModel):
     variant = "dynamic_mlp"
     dynamic = True  # consumes the k = 0 frame and the obstacle state
-    batched_jacobian = False  # all-steps Jacobian by replicating the batch: vmap costs more here (measured)
 
     def __init__(self, cfg: DynamicMLPConfig):
         super().__init__(cfg)
         e = cfg.encoder
         self.decoder = OccupancyDecoder(e.map_embed, e.submap_size)
         # + obstacle (4) + robot-minus-obstacle offset in the obstacle's frame and its length (3)
-        n_in = e.map_embed + e.fp_embed + e.channels + 4 + 4 * e.fourier + 4 + 3
+        n_in = e.map_embed + e.fp_embed + e.probe_width() + 4 + 4 * e.fourier + 4 + 3
         self.trunk = nn.Sequential(mlp([n_in] + [cfg.hidden] * cfg.layers), nn.GELU())
         self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon)
 
+    def _context(self, enc, obstacle, q):
+        ctx = torch.cat([enc["g"], enc["fp"], obstacle_features(obstacle, self.window)], -1)
+        return ctx.unsqueeze(1).expand(ctx.shape[0], q, -1)  # (B, Q, E+F+4)
+
     def query(self, enc, poses, obstacle):
         """poses (B, Q, 3), obstacle (B, 3) state at k = 0 -> (B, Q, H) potentials."""
-        b, q, _ = poses.shape
-        local = sample_local(enc["fmap"], poses[..., :2], self.window)
-        ctx = torch.cat([enc["g"], enc["fp"], obstacle_features(obstacle, self.window)], -1)
-        x = torch.cat([ctx.unsqueeze(1).expand(b, q, -1), local,
+        x = torch.cat([self._context(enc, obstacle, poses.shape[1]), self.probe(enc, poses),
                        pose_features(poses, self.window, self.cfg.encoder.fourier),
                        relative_features(poses, obstacle)], -1)
         return torch.sigmoid(self.heads(self.trunk(x)))  # (B, Q, H)
+
+    def query_jacobian(self, enc, poses, obstacle):
+        """:meth:`query` and its exact Jacobian by forward mode: (B, Q, H), (B, Q, H, 3)."""
+        v, t = cat_duals([
+            constant_dual(self._context(enc, obstacle, poses.shape[1])),
+            probe_features_dual(enc, poses, self.probes, self.window),
+            pose_features_dual(poses, self.window, self.cfg.encoder.fourier),
+            relative_features_dual(poses, obstacle),
+        ])
+        return sigmoid_dual(*self.heads.dual(*sequential_dual(self.trunk, v, t)))
 
 
 def relative_features(poses, obstacle):
@@ -67,3 +83,16 @@ def relative_features(poses, obstacle):
     along = c * d[..., 0:1] + s * d[..., 1:2]
     across = -s * d[..., 0:1] + c * d[..., 1:2]
     return torch.cat([along, across, torch.sqrt((d ** 2).sum(-1, keepdim=True) + 1e-6)], -1)
+
+
+def relative_features_dual(poses, obstacle):
+    """:func:`relative_features` as a dual: (B, Q, 3), (B, Q, 3, 3)."""
+    v = relative_features(poses, obstacle)
+    d = poses[..., :2] - obstacle[:, None, :2]  # (B, Q, 2)
+    c, s = torch.cos(obstacle[:, None, 2:3]), torch.sin(obstacle[:, None, 2:3])  # (B, 1, 1)
+    c, s = c.expand_as(d[..., :1]), s.expand_as(d[..., :1])
+    r = v[..., 2:3]
+    zero = torch.zeros_like(r)
+    gx = torch.cat([c, -s, d[..., 0:1] / r], -1)  # d/dx of (along, across, distance)
+    gy = torch.cat([s, c, d[..., 1:2] / r], -1)
+    return v, torch.stack([gx, gy, torch.cat([zero, zero, zero], -1)], 2)

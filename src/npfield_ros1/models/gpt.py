@@ -4,8 +4,10 @@ Sequence (length 11 + H): eleven context tokens (map, footprint, x_dyn, y_dyn, s
 cos of the obstacle heading, query x, y, sin and cos of the query heading, and a
 relative-coordinate fusion token), then H learnable query vectors. The potentials are
 read by a linear head at the H query positions. Documented additions: the map token
-also carries the map feature sampled at the query position, and the x / y tokens carry
-Fourier features of the coordinate, both needed for sharp fields at 0.1 m.
+also carries the map features sampled at the footprint probes (see EncoderConfig), and
+the x / y tokens carry Fourier features of the coordinate, both needed for sharp fields
+at 0.1 m. ``query_jacobian`` is the same pass in forward mode (value + 3 tangents through
+LayerNorm, causal attention and the MLPs), cheaper than H reverse passes.
 """
 
 import math
@@ -16,7 +18,8 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from npfield_ros1.models.common import (
-    EncoderConfig, PotentialModel, OccupancyDecoder, obstacle_features, sample_local,
+    EncoderConfig, PotentialModel, OccupancyDecoder, obstacle_features, probe_features_dual, sequential_dual,
+    sigmoid_dual,
 )
 
 N_CONTEXT = 11
@@ -51,16 +54,49 @@ class Block(nn.Module):
         return x + self.mlp(self.ln2(x))
 
 
+def layernorm_dual(ln: nn.LayerNorm, v, t):
+    """v (N, T, d), t (N, 3, T, d) through a LayerNorm."""
+    mu = v.mean(-1, keepdim=True)
+    xc = v - mu
+    rstd = torch.rsqrt((xc * xc).mean(-1, keepdim=True) + ln.eps)  # (N, T, 1)
+    xh = xc * rstd
+    dxc = t - t.mean(-1, keepdim=True)
+    dxh = rstd.unsqueeze(1) * (dxc - xh.unsqueeze(1) * (dxc * xh.unsqueeze(1)).mean(-1, keepdim=True))
+    return xh * ln.weight + ln.bias, dxh * ln.weight
+
+
+def _block_dual(blk: "Block", x, tx):
+    """One Block on a dual: x (N, T, d), tx (N, 3, T, d). Causal softmax attention with its
+    tangent dA = A * (dS - sum(A * dS))."""
+    n, t_len, d = x.shape
+    nh, hd = blk.n_head, d // blk.n_head
+    h, th = layernorm_dual(blk.ln1, x, tx)
+    qkv, tqkv = blk.qkv(h), th @ blk.qkv.weight.T
+    q, k, v = (z.view(n, t_len, nh, hd).transpose(1, 2) for z in qkv.split(d, dim=2))  # (N, nh, T, hd)
+    tq, tk, tv = (z.reshape(n, 3, t_len, nh, hd).transpose(2, 3) for z in tqkv.split(d, dim=3))  # (N, 3, nh, T, hd)
+    scale = 1.0 / math.sqrt(hd)
+    mask = torch.ones(t_len, t_len, dtype=torch.bool, device=x.device).triu(1)
+    a = torch.softmax((q @ k.transpose(-1, -2) * scale).masked_fill(mask, float("-inf")), -1)  # (N, nh, T, T)
+    ds = (tq @ k.unsqueeze(1).transpose(-1, -2) + q.unsqueeze(1) @ tk.transpose(-1, -2)) * scale  # (N, 3, nh, T, T)
+    a1 = a.unsqueeze(1)
+    da = a1 * (ds - (a1 * ds).sum(-1, keepdim=True))
+    y = (a @ v).transpose(1, 2).reshape(n, t_len, d)
+    ty = (da @ v.unsqueeze(1) + a1 @ tv).transpose(2, 3).reshape(n, 3, t_len, d)
+    x, tx = x + blk.proj(y), tx + ty @ blk.proj.weight.T
+    h, th = layernorm_dual(blk.ln2, x, tx)
+    h, th = sequential_dual(blk.mlp, h, th, axis=1)
+    return x + h, tx + th
+
+
 class GPT(PotentialModel):
     variant = "gpt"
     dynamic = True
-    batched_jacobian = True  # all-steps Jacobian: 1 forward, H vmapped backwards (20 % faster, measured)
 
     def __init__(self, cfg: GPTConfig):
         super().__init__(cfg)
         e, d = cfg.encoder, cfg.d_model
         self.tok_map = nn.Linear(e.map_embed, d)
-        self.tok_local = nn.Linear(e.channels, d)
+        self.tok_local = nn.Linear(e.probe_width(), d)
         self.tok_fp = nn.Linear(e.fp_embed, d)
         self.tok_scalar = nn.ModuleList([nn.Linear(1, d) for _ in range(4)])  # x_dyn, y_dyn, sin, cos (obstacle)
         n_coord = 1 + 2 * e.fourier
@@ -90,7 +126,7 @@ class GPT(PotentialModel):
         ob = obstacle_features(obstacle, self.window)[:, None, :].expand(b, q, 4)  # (B, Q, 4)
         x, y = poses[..., 0:1] * scale - 1.0, poses[..., 1:2] * scale - 1.0
         s, c = torch.sin(poses[..., 2:3]), torch.cos(poses[..., 2:3])
-        local = sample_local(enc["fmap"], poses[..., :2], self.window)  # (B, Q, C)
+        local = self.probe(enc, poses)  # (B, Q, K*(C+1))
         dx, dy = x - ob[..., 0:1], y - ob[..., 1:2]
         rot_x = ob[..., 3:4] * dx + ob[..., 2:3] * dy  # offset in the obstacle's heading frame
         rot_y = -ob[..., 2:3] * dx + ob[..., 3:4] * dy
@@ -111,6 +147,61 @@ class GPT(PotentialModel):
         h = self.ln_f(h)
         self._last_ctx = h[:, N_CONTEXT - 1].reshape(b, q, -1)  # hidden at the last context token
         return torch.sigmoid(self.head(h[:, N_CONTEXT:]).reshape(b, q, -1))  # (B, Q, H)
+
+    def query_jacobian(self, enc, poses, obstacle):
+        """:meth:`query` and its exact Jacobian by forward mode: (B, Q, H), (B, Q, H, 3)."""
+        b, q, _ = poses.shape
+        d, e = self.cfg.d_model, self.cfg.encoder
+        scale = 2.0 / self.window
+        ob = obstacle_features(obstacle, self.window)[:, None, :].expand(b, q, 4)  # (B, Q, 4)
+        x, y = poses[..., 0:1] * scale - 1.0, poses[..., 1:2] * scale - 1.0
+        s, c = torch.sin(poses[..., 2:3]), torch.cos(poses[..., 2:3])
+        zero = torch.zeros_like(x)
+
+        def lin(layer, v, t):  # (B, Q, n), (B, Q, 3, n)
+            return layer(v), t @ layer.weight.T
+
+        def const(v):  # (B or 1, 1 or Q, d) -> (B, Q, d), zero tangent
+            v = v.expand(b, q, d)
+            return v, v.new_zeros(b, q, 3, d)
+
+        def coord(v, axis):  # _coord of the x (axis 0) or y (axis 1) coordinate as a dual
+            vals, ders = [v], [torch.full_like(v, scale)]
+            for k in range(e.fourier):
+                f = math.pi * 2 ** k
+                vals += [torch.sin(v * f), torch.cos(v * f)]
+                ders += [torch.cos(v * f) * (f * scale), -torch.sin(v * f) * (f * scale)]
+            dv = torch.cat(ders, -1)
+            tan = [dv if i == axis else torch.zeros_like(dv) for i in range(3)]
+            return torch.cat(vals, -1), torch.stack(tan, 2)
+
+        lv, lt = probe_features_dual(enc, poses, self.probes, self.window)
+        m_v, m_t = lin(self.tok_local, lv, lt)
+        tokens = [(m_v + self.tok_map(enc["g"])[:, None, :], m_t), const(self.tok_fp(enc["fp"])[:, None, :])]
+        tokens += [const(layer(ob[..., i:i + 1])) for i, layer in enumerate(self.tok_scalar)]
+        tokens += [lin(self.tok_x, *coord(x, 0)), lin(self.tok_y, *coord(y, 1)),
+                   lin(self.tok_sin, s, torch.stack([zero, zero, c], 2)), lin(self.tok_cos, c, torch.stack([zero, zero, -s], 2))]
+        dx, dy = x - ob[..., 0:1], y - ob[..., 1:2]
+        fusion_in = torch.cat([x, y, s, c, ob, dx, dy, ob[..., 3:4] * dx + ob[..., 2:3] * dy,
+                               -ob[..., 2:3] * dx + ob[..., 3:4] * dy], -1)  # (B, Q, 12), as in query()
+        sc = torch.full_like(x, scale)
+        z4 = torch.zeros(b, q, 4, dtype=x.dtype, device=x.device)
+        f_x = torch.cat([sc, zero, zero, zero, z4, sc, zero, ob[..., 3:4] * sc, -ob[..., 2:3] * sc], -1)
+        f_y = torch.cat([zero, sc, zero, zero, z4, zero, sc, ob[..., 2:3] * sc, ob[..., 3:4] * sc], -1)
+        f_t = torch.cat([zero, zero, c, -s, z4, zero, zero, zero, zero], -1)
+        tokens.append(sequential_dual(self.fusion, fusion_in * self.fusion_gain,
+                                      torch.stack([f_x, f_y, f_t], 2) * self.fusion_gain))
+        n_q = self.cfg.horizon
+        hv = torch.cat([torch.stack([tv for tv, _ in tokens], 2),
+                        self.queries[None, None].expand(b, q, n_q, d)], 2) + self.pos  # (B, Q, T, d)
+        ht = torch.cat([torch.stack([tt for _, tt in tokens], 3), hv.new_zeros(b, q, 3, n_q, d)], 3)  # (B, Q, 3, T, d)
+        hv, ht = hv.reshape(b * q, -1, d), ht.reshape(b * q, 3, -1, d)
+        for blk in self.blocks:
+            hv, ht = _block_dual(blk, hv, ht)
+        hv, ht = layernorm_dual(self.ln_f, hv, ht)
+        logit = self.head(hv[:, N_CONTEXT:])[..., 0].reshape(b, q, n_q)  # (B, Q, H)
+        t_logit = (ht[:, :, N_CONTEXT:] @ self.head.weight.T)[..., 0].reshape(b, q, 3, n_q)
+        return sigmoid_dual(logit, t_logit)
 
     def aux_logits(self, enc):
         """Occupancy from the last context token's hidden state (mean over the frame's queries)."""

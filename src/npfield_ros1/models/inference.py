@@ -2,8 +2,8 @@
 
 ``NeuralPotential.load(path).encode(submap, footprint, obstacles)`` runs the encoders once
 per re-plan and returns a :class:`PotentialContext`; its ``potential(poses)`` gives the
-potentials of N poses over the horizon, (N, H), and their exact Jacobian (N, H, 3) by
-reverse-mode autograd; ``stage_potential(poses)`` gives pose k at step k only, (H,) and
+potentials of N poses over the horizon, (N, H), and their exact Jacobian (N, H, 3) (forward
+mode written out per model: three tangent directions instead of H reverse passes); ``stage_potential(poses)`` gives pose k at step k only, (H,) and
 (H, 3), which is what an MPC stage needs every iteration.
 
 Frames: everything is in the sub-map frame (``_local``): metres from the window's
@@ -163,40 +163,29 @@ class PotentialContext:
             raise ModelError("pose %s lies outside the %.1f m window [0, %.1f]^2" % (bad.tolist(), w, w))
         return torch.as_tensor(a, dtype=torch.float32, device=self.owner.device)
 
-    def _all_steps(self, p: torch.Tensor) -> torch.Tensor:
-        """(N, 3) -> (N, H) summed over obstacle contexts."""
+    def _all_steps(self, p: torch.Tensor, forward_jacobian: bool = False):
+        """(N, 3) -> (N, H) summed over obstacle contexts [and the (N, H, 3) Jacobian, by
+        the model's forward mode]."""
         m = self.owner.model
+        call = m.query_jacobian if forward_jacobian else m.query
         if m.dynamic:
             n_obs = self.states.shape[0]
             enc = {k: v.expand(n_obs, *v.shape[1:]) for k, v in self.enc.items()}
-            y = m.query(enc, p[None].expand(n_obs, -1, -1), self.states)  # (M, N, H)
-            return y.sum(0)
-        y = m.query(self.enc, p[None].expand(self.horizon, -1, -1))  # (H, N, 1): frame k for every pose
-        return y[..., 0].T
+            out = call(enc, p[None].expand(n_obs, -1, -1), self.states)  # (M, N, H) [, (M, N, H, 3)]
+            return tuple(o.sum(0) for o in out) if forward_jacobian else out.sum(0)
+        out = call(self.enc, p[None].expand(self.horizon, -1, -1))  # (H, N, 1): frame k for every pose
+        if forward_jacobian:
+            return out[0][..., 0].T, out[1][:, :, 0].transpose(0, 1)  # (N, H), (N, H, 3)
+        return out[..., 0].T
 
     def potential(self, poses, jacobian: bool = True):
         """poses (N, 3) -> values (N, H) [and Jacobian (N, H, 3) w.r.t. (x, y, theta)], float64."""
         p = self._poses(poses)
-        n, h = p.shape[0], self.horizon
-        if not jacobian:
-            with torch.no_grad():
+        with torch.no_grad():
+            if not jacobian:
                 return self._all_steps(p).double().cpu().numpy()
-        if self.owner.model.batched_jacobian:
-            # One forward pass, then H backward passes (one per output step) vmapped together.
-            p = p.clone().requires_grad_(True)
-            with torch.enable_grad():
-                y = self._all_steps(p)  # (N, H)
-                eye = torch.eye(h, dtype=y.dtype, device=y.device)[:, None, :].expand(h, n, h)  # (H, N, H)
-                (g,) = torch.autograd.grad(y, p, grad_outputs=eye, is_grads_batched=True)  # (H, N, 3)
-            return y.detach().double().cpu().numpy(), g.transpose(0, 1).double().cpu().numpy()
-        # Pose n's outputs depend on pose n only, so replicating the batch H times and
-        # back-propagating the "diagonal" y[h-th copy][n, h] gives the whole Jacobian in one pass.
-        rep = p.repeat(h, 1).requires_grad_(True)  # (H*N, 3)
-        with torch.enable_grad():
-            y = self._all_steps(rep).view(h, n, h)  # (copy, N, H)
-            diag = torch.stack([y[k, :, k] for k in range(h)], dim=1)  # (N, H)
-            (g,) = torch.autograd.grad(diag.sum(), rep)
-        return diag.detach().double().cpu().numpy(), g.view(h, n, 3).transpose(0, 1).double().cpu().numpy()
+            y, g = self._all_steps(p, forward_jacobian=True)  # (N, H), (N, H, 3)
+        return y.double().cpu().numpy(), g.double().cpu().numpy()
 
     def stage_potential(self, poses, jacobian: bool = True):
         """poses (H, 3), pose k at step k -> values (H,) [and Jacobian (H, 3)], float64."""
@@ -205,14 +194,15 @@ class PotentialContext:
         if p.shape[0] != h:
             raise ModelError("stage_potential needs exactly H = %d poses, got %d" % (h, p.shape[0]))
         m = self.owner.model
-        p = p.clone().requires_grad_(jacobian)
-        with torch.set_grad_enabled(jacobian):
-            if m.dynamic:
-                y = self._all_steps(p)  # (H, H)
-                vals = torch.diagonal(y)
-            else:
-                vals = m.query(self.enc, p[:, None, :])[:, 0, 0]  # frame k with pose k: (H,)
+        with torch.no_grad():
             if not jacobian:
-                return vals.double().cpu().numpy()
-            (g,) = torch.autograd.grad(vals.sum(), p)
-        return vals.detach().double().cpu().numpy(), g.double().cpu().numpy()
+                y = self._all_steps(p) if m.dynamic else m.query(self.enc, p[:, None, :])[:, :, 0]  # (H, H) | (H, 1)
+                return (torch.diagonal(y) if m.dynamic else y[:, 0]).double().cpu().numpy()
+            if m.dynamic:
+                y, g = self._all_steps(p, forward_jacobian=True)  # (H, H), (H, H, 3)
+                k = torch.arange(h, device=p.device)
+                vals, jac = y[k, k], g[k, k]
+            else:
+                y, g = m.query_jacobian(self.enc, p[:, None, :])  # frame k with pose k: (H, 1, 1), (H, 1, 1, 3)
+                vals, jac = y[:, 0, 0], g[:, 0, 0]
+        return vals.double().cpu().numpy(), jac.double().cpu().numpy()

@@ -3,12 +3,13 @@ inside their own expression graph (compiled, no PyTorch call per iteration).
 
 The graph is built once per model with the per-re-plan quantities as inputs:
 
-    J(pose (3,), ctx (hidden,), fmap (C*s*s,), obstacle (3,)) -> (H,) potentials
+    J(pose (3,), ctx (hidden,), fmap (C*s*s,), sdf (S*S,), obstacle (3,)) -> (H,) potentials
 
 ``ctx`` is the constant part of the trunk's first layer (W_ctx @ [g, fp, obs] + b), computed
-once per re-plan by :func:`replan_inputs`; ``fmap`` the attended map features, read by a
-parametric bilinear interpolant that reproduces ``grid_sample`` (align_corners=False,
-border padding) exactly. GELU is the exact erf form, as in PyTorch.
+once per re-plan by :func:`replan_inputs`; ``fmap`` the attended map features and ``sdf`` the
+encoder's distance channel (zeros for a model without one), both read at every footprint
+probe by parametric bilinear interpolants that reproduce ``grid_sample``
+(align_corners=False, border padding) exactly. GELU is the exact erf form, as in PyTorch.
 """
 
 import math
@@ -36,15 +37,25 @@ def export_dynamic_mlp(model: DynamicMLP) -> ca.Function:
     window = e.submap_size * e.resolution
     s = (e.submap_size + 3) // 4  # the feature map's side
     c_n, hidden = e.channels, model.cfg.hidden
+    side = e.submap_size
     pose, ctx = ca.MX.sym("pose", 3), ca.MX.sym("ctx", hidden)
     fmap, obs = ca.MX.sym("fmap", c_n * s * s), ca.MX.sym("obstacle", 3)
+    sdf = ca.MX.sym("sdf", side * side)
     x, y, th = pose[0], pose[1], pose[2]
-    # grid_sample(align_corners=False, padding=border): pixel index = x / W * s - 0.5, clamped.
-    ix = ca.fmin(ca.fmax(x / window * s - 0.5, 0), s - 1)
-    iy = ca.fmin(ca.fmax(y / window * s - 0.5, 0), s - 1)
-    axis = np.arange(s, dtype=float)
+    axis, axis_full = np.arange(s, dtype=float), np.arange(side, dtype=float)
     lut = ca.interpolant("fmap_lut", "linear", [axis, axis], c_n)
-    local = lut(ca.vertcat(ix, iy), fmap)  # (C,)
+    lut_sdf = ca.interpolant("sdf_lut", "linear", [axis_full, axis_full], 1)
+
+    def pixel(v, n):  # grid_sample(align_corners=False, padding=border): index = v / W * n - 0.5, clamped
+        return ca.fmin(ca.fmax(v / window * n - 0.5, 0), n - 1)
+
+    probes = []
+    for ox, oy in model.probes.double().numpy():
+        px = x + ca.cos(th) * ox - ca.sin(th) * oy
+        py = y + ca.sin(th) * ox + ca.cos(th) * oy
+        probes.append(lut(ca.vertcat(pixel(px, s), pixel(py, s)), fmap))  # (C,)
+        if e.sdf_input:
+            probes.append(lut_sdf(ca.vertcat(pixel(px, side), pixel(py, side)), sdf))  # (1,)
     xn, yn = x * (2.0 / window) - 1.0, y * (2.0 / window) - 1.0
     feats = [xn, yn, ca.sin(th), ca.cos(th)]
     for k in range(e.fourier):
@@ -53,7 +64,7 @@ def export_dynamic_mlp(model: DynamicMLP) -> ca.Function:
     dx, dy = x - obs[0], y - obs[1]
     co, so = ca.cos(obs[2]), ca.sin(obs[2])
     rel = [co * dx + so * dy, -so * dx + co * dy, ca.sqrt(dx ** 2 + dy ** 2 + 1e-6)]
-    var_in = ca.vertcat(local, *feats, *rel)
+    var_in = ca.vertcat(*probes, *feats, *rel)
     lin0 = model.trunk[0][0]
     n_ctx = e.map_embed + e.fp_embed + 4
     h = _gelu(ctx + ca.mtimes(_dm(lin0.weight[:, n_ctx:]), var_in))
@@ -65,12 +76,12 @@ def export_dynamic_mlp(model: DynamicMLP) -> ca.Function:
     for k in range(model.cfg.horizon):
         hk = _gelu(ca.mtimes(_dm(heads.w1[k].T), h) + _dm(heads.b1[k]))
         outs.append(1.0 / (1.0 + ca.exp(-(ca.dot(_dm(heads.w2[k]), hk) + float(heads.b2[k])))))
-    return ca.Function("npfield_dynamic_mlp", [pose, ctx, fmap, obs], [ca.vertcat(*outs)],
-                       ["pose", "ctx", "fmap", "obstacle"], ["J"])
+    return ca.Function("npfield_dynamic_mlp", [pose, ctx, fmap, sdf, obs], [ca.vertcat(*outs)],
+                       ["pose", "ctx", "fmap", "sdf", "obstacle"], ["J"])
 
 
 def replan_inputs(model: DynamicMLP, enc: dict, obstacle) -> tuple:
-    """(ctx, fmap) numeric inputs of the exported function for one encoding and obstacle."""
+    """(ctx, fmap, sdf) numeric inputs of the exported function for one encoding and obstacle."""
     e = model.cfg.encoder
     window = e.submap_size * e.resolution
     ob = torch.as_tensor(np.asarray(obstacle, dtype=np.float32)).reshape(1, 3)
@@ -79,4 +90,6 @@ def replan_inputs(model: DynamicMLP, enc: dict, obstacle) -> tuple:
         lin0 = model.trunk[0][0]
         ctx = lin0.weight[:, : c.shape[0]] @ c + lin0.bias
         fmap = enc["fmap"][0].permute(1, 2, 0).reshape(-1)  # (s_y, s_x, C) flattened: C fastest
-    return ctx.double().numpy(), fmap.double().numpy()
+        side = e.submap_size
+        sdf = enc["sdf"][0, 0].reshape(-1) if "sdf" in enc else torch.zeros(side * side)  # (S_y, S_x) flattened
+    return ctx.double().numpy(), fmap.double().numpy(), sdf.double().numpy()

@@ -66,6 +66,11 @@ def sdf_cells(occupied: np.ndarray) -> np.ndarray:
     # DIST_MASK_PRECISE is the exact Euclidean transform (Felzenszwalb-Huttenlocher).
     d_free = cv2.distanceTransform(free_u8, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     d_occ = cv2.distanceTransform(occ.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    # OpenCV's parallel transform differs run to run in the last bits; distances between
+    # cell centres are square roots of integers, so rounding the square restores them
+    # exactly and makes the field (and training on it) reproducible.
+    d_free = np.sqrt(np.rint(d_free * d_free))
+    d_occ = np.sqrt(np.rint(d_occ * d_occ))
     return np.where(occ, 0.5 - d_occ, d_free - 0.5).astype(np.float32)
 
 

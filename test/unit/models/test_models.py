@@ -94,6 +94,38 @@ def test_inference_api_exact_jacobian(trained, variant):
     np.testing.assert_allclose(ctx.potential(poses, jacobian=False), vals, atol=1e-6)
 
 
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("legacy", [False, True])
+def test_forward_mode_jacobian_equals_autograd(variant, legacy):
+    """The hand-written forward mode (probes, bilinear sampling, border clamping, GELU,
+    parallel heads, LayerNorm, causal attention) against autograd, in float64, including poses past the window edge;
+    ``legacy`` is the single-probe architecture without the distance channel."""
+    from torch.autograd.functional import jacobian
+    from npfield_ros1.config import from_dict
+    from npfield_ros1.models import VARIANTS as REG
+
+    over = dict(TINY[variant])
+    if legacy:
+        over["encoder"] = dict(over["encoder"], sdf_input=False, probe_x=[0.0], probe_y=[0.0])
+    torch.manual_seed(0)
+    m = build_model(variant, from_dict(REG[variant][1], over))
+    grid = torch.zeros(2, 50, 50, dtype=torch.int8)
+    grid[:, 10:20, 5:8] = 100
+    grid[1, 30:45, 30:33] = 100
+    with torch.no_grad():
+        enc = {k: v.double() for k, v in m.encode(grid, torch.ones(2, 50, 50)).items()}
+    m = m.double()
+    poses = torch.rand(2, 7, 3, dtype=torch.float64) * torch.tensor([5.4, 5.4, 7.0]) - torch.tensor([0.2, 0.2, 3.5])
+    obs = torch.tensor([[1.0, 2.0, 0.3], [3.0, 4.0, -2.0]], dtype=torch.float64)
+    with torch.no_grad():
+        y, jac = m.query_jacobian(enc, poses, obs)
+    full = jacobian(lambda p: m.query(enc, p, obs), poses)  # (2, 7, H, 2, 7, 3)
+    ref = torch.stack([torch.stack([full[b, q, :, b, q] for q in range(7)]) for b in range(2)])
+    torch.testing.assert_close(y, m.query(enc, poses, obs).detach(), rtol=0, atol=1e-12)
+    torch.testing.assert_close(jac, ref, rtol=0, atol=1e-12)
+    assert ref.abs().max() > 1e-4  # a Jacobian that is not trivially zero
+
+
 def test_multiple_obstacles_sum_over_nearest(trained):
     npf = NeuralPotential.load(trained["dynamic_mlp"], threads=1, max_obstacles=2)
     grid = np.zeros((50, 50), np.int8)

@@ -10,8 +10,7 @@ from npfield_ros1.mpc.export import export_dynamic_mlp, replan_inputs
 from helpers import FOLDED, REPO
 
 
-def test_export_matches_torch_values_and_gradients():
-    model, _ = load_model(REPO / "models" / "dynamic_mlp.pt", "dynamic_mlp")
+def _check_export(model):
     from npfield_ros1.models.inference import NeuralPotential
 
     npf = NeuralPotential(model, threads=1)
@@ -20,16 +19,35 @@ def test_export_matches_torch_values_and_gradients():
     obstacle = [1.2, 3.5, -0.7]
     ctx_t = npf.encode(grid, FOLDED, [obstacle])
     f = export_dynamic_mlp(model)
-    ctx, fmap = replan_inputs(model, ctx_t.enc, obstacle)
+    ctx, fmap, sdf = replan_inputs(model, ctx_t.enc, obstacle)
     pose = ca.MX.sym("p", 3)
-    jac_f = ca.Function("jf", [pose], [ca.jacobian(f(pose, ctx, fmap, obstacle), pose)])
+    jac_f = ca.Function("jf", [pose], [ca.jacobian(f(pose, ctx, fmap, sdf, obstacle), pose)])
     rng = np.random.default_rng(0)
     poses = np.column_stack([rng.uniform(0.05, 4.95, 12), rng.uniform(0.05, 4.95, 12), rng.uniform(-3, 3, 12)])
-    poses[0, :2] = [0.05, 4.95]  # the border-padding region of grid_sample
+    poses[0, :2] = [0.03, 4.97]  # the border-padding region of grid_sample (off the 0.1 m kink at 0.05)
     vals, jac = ctx_t.potential(poses)
     for p, v, j in zip(poses, vals, jac):
-        np.testing.assert_allclose(np.array(f(p, ctx, fmap, obstacle)).ravel(), v, atol=1e-5)
+        np.testing.assert_allclose(np.array(f(p, ctx, fmap, sdf, obstacle)).ravel(), v, atol=1e-5)
         np.testing.assert_allclose(np.array(jac_f(p)), j, atol=1e-5)
+
+
+def test_export_matches_torch_values_and_gradients():
+    """The shipped weights."""
+    _check_export(load_model(REPO / "models" / "dynamic_mlp.pt", "dynamic_mlp")[0])
+
+
+@pytest.mark.parametrize("legacy", [False, True])
+def test_export_matches_torch_for_both_architectures(legacy):
+    """Footprint probes with the distance channel, and the single-probe form without it."""
+    import torch
+    from npfield_ros1.config import from_dict
+    from npfield_ros1.models import DynamicMLPConfig, build_model
+
+    enc = {"channels": 16, "map_embed": 16, "fp_embed": 8, "fourier": 2}
+    if legacy:
+        enc.update(sdf_input=False, probe_x=[0.0], probe_y=[0.0])
+    torch.manual_seed(1)
+    _check_export(build_model("dynamic_mlp", from_dict(DynamicMLPConfig, {"encoder": enc, "hidden": 32, "head_hidden": 8})))
 
 
 def test_export_rejects_other_variants():
