@@ -96,9 +96,10 @@ def test_inference_api_exact_jacobian(trained, variant):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 @pytest.mark.parametrize("legacy", [False, True])
-def test_forward_mode_jacobian_equals_autograd(variant, legacy):
-    """The hand-written forward mode (probes, bilinear sampling, border clamping, GELU,
-    parallel heads, LayerNorm, causal attention) against autograd, in float64, including poses past the window edge;
+def test_query_jacobian_equals_autograd(variant, legacy):
+    """query_jacobian (the hand-written forward mode of DynamicMLP and GPT: probes, bilinear
+    sampling, border clamping, GELU, parallel heads, LayerNorm, causal attention; one
+    reverse pass for StaticMLP) against autograd's full Jacobian, in float64, including poses past the window edge;
     ``legacy`` is the single-probe architecture without the distance channel."""
     from torch.autograd.functional import jacobian
     from npfield_ros1.config import from_dict
