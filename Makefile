@@ -18,7 +18,7 @@ APT_PACKAGES := python3-venv python3-rospy python3-rostest python3-rosbag python
 RUN := source $(WS)/devel/setup.bash && export PATH=$(VENV)/bin:$$PATH ROS_HOME=$(ROOT)/.ws/ros_home &&
 DEMO_DIR := $(ROOT)/out/demo_dataset
 
-.PHONY: setup apt venv ws demo test test-unit test-ros bench train clean
+.PHONY: setup apt venv ws demo test test-unit test-ros bench train train-mlps clean
 
 setup: apt venv ws
 
@@ -70,13 +70,16 @@ bench: setup
 	$(RUN) python benchmarks/bench_models.py
 	$(RUN) python benchmarks/bench_closed_loop.py
 
-# Retrain the shipped weights (CPU, about 1.5 h on 2 cores; see config/train.yaml): dataset, the
-# three variants (two side by side, one core each), metrics.
+# Retrain the shipped weights (CPU, about 1.7 h on 2 cores; see config/train.yaml): dataset, the
+# GPT on one core while the two MLPs train one after the other on the other, metrics.
 train: setup
 	$(RUN) npfield dataset generate --out $(ROOT)/data/npfield --overwrite --quiet
-	$(MAKE) -j2 train-dynamic_mlp train-gpt
-	$(MAKE) train-static_mlp
+	$(MAKE) -j2 train-gpt train-mlps
 	$(RUN) python benchmarks/bench_models.py
+
+train-mlps:
+	$(MAKE) train-dynamic_mlp
+	$(MAKE) train-static_mlp
 
 train-%:
 	$(RUN) npfield train --variant $* --data $(ROOT)/data/npfield --out $(ROOT)/models/work_$*.pt --quiet

@@ -17,10 +17,11 @@ common:
   seed: 0
   amp: false                # bf16 autocast, only on a CUDA device
   threads: 1                # `make train` runs two variants side by side, one core each
-# The shipped weights: each variant trained with `steps` below, the MLPs at 3000 and the GPT
-# at 2000 first, then resumed with --steps to these counts (the cosine schedule re-spans the
-# new count from where it stood: a warm restart). About 1.2 h (DynamicMLP), 0.5 h
-# (StaticMLP) and 1.3 h (GPT; the last 4000 steps on two threads) of CPU each.
+# The shipped weights: trained with these `steps`, one thread each, DynamicMLP and GPT side
+# by side, then StaticMLP. DynamicMLP and GPT were started with 6000 and switched to 10000
+# at steps 1250 and 2000 (resume with --steps: the cosine re-spans the new count; early in
+# the schedule the LR barely changes). About 65 min (DynamicMLP), 21 min (StaticMLP) and
+# 95 min (GPT) of one core each.
 static_mlp:
   steps: 4000
 dynamic_mlp:
