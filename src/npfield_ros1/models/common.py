@@ -217,10 +217,10 @@ def probe_features(enc, poses: torch.Tensor, offsets: torch.Tensor, window_m: fl
 
 
 # -- Forward-mode Jacobians -------------------------------------------------------------
-# The MLP variants' exact Jacobian w.r.t. the pose is propagated forward by hand: a "dual"
-# is (value (B, Q, *F), tangent (B, Q, 3, *F)), the tangent holding d/dx, d/dy, d/dtheta.
-# Three input directions make this several times cheaper than H reverse passes, and
-# torch's own forward AD lacks grid_sample (see the README's latency table).
+# DynamicMLP's and GPT's exact Jacobian w.r.t. the pose is propagated forward by hand: a
+# "dual" is (value (B, Q, *F), tangent (B, Q, 3, *F)), the tangent holding d/dx, d/dy,
+# d/dtheta. Three input directions beat H = 10 reverse passes (measured 2x), and torch's
+# own forward AD lacks grid_sample (see the README's latency table).
 
 
 def gelu_grad(z: torch.Tensor) -> torch.Tensor:
@@ -274,29 +274,22 @@ def probe_features_dual(enc, poses: torch.Tensor, offsets: torch.Tensor, window_
 
 
 def pose_features_dual(poses: torch.Tensor, window_m: float, octaves: int):
-    """:func:`pose_features` as a dual."""
+    """:func:`pose_features` as a dual: its value, and tangents in the same feature order."""
     a = 2.0 / window_m
     xy = poses[..., :2] * a - 1.0  # (B, Q, 2)
     th = poses[..., 2:3]
     s, c = torch.sin(th), torch.cos(th)
-    ex = xy.new_tensor([a, 0.0])
-    ey = xy.new_tensor([0.0, a])
+    ex, ey = xy.new_tensor([a, 0.0]), xy.new_tensor([0.0, a])
     zero2, zero1 = torch.zeros_like(xy), torch.zeros_like(th)
 
-    def xy_dual(value, deriv):  # an elementwise function of the scaled (x, y)
-        return value, torch.stack([deriv * ex, deriv * ey, zero2], 2)
+    def xy_tangent(deriv):  # an elementwise function of the scaled (x, y) with derivative ``deriv``
+        return torch.stack([deriv * ex, deriv * ey, zero2], 2)
 
-    vals, tans = [], []
-    for v, t in [xy_dual(xy, torch.ones_like(xy)),
-                 (s, torch.stack([zero1, zero1, c], 2)), (c, torch.stack([zero1, zero1, -s], 2))]:
-        vals.append(v)
-        tans.append(t)
+    tans = [xy_tangent(torch.ones_like(xy)), torch.stack([zero1, zero1, c], 2), torch.stack([zero1, zero1, -s], 2)]
     for k in range(octaves):
         f = math.pi * 2 ** k
-        for v, t in [xy_dual(torch.sin(xy * f), torch.cos(xy * f) * f), xy_dual(torch.cos(xy * f), -torch.sin(xy * f) * f)]:
-            vals.append(v)
-            tans.append(t)
-    return torch.cat(vals, -1), torch.cat(tans, -1)
+        tans += [xy_tangent(torch.cos(xy * f) * f), xy_tangent(-torch.sin(xy * f) * f)]
+    return pose_features(poses, window_m, octaves), torch.cat(tans, -1)
 
 
 def constant_dual(v: torch.Tensor):

@@ -54,6 +54,15 @@ class Block(nn.Module):
         return x + self.mlp(self.ln2(x))
 
 
+def _fusion_input(x, y, s, c, ob):
+    """Fusion token input (B, Q, 12): robot (x, y, sin, cos), obstacle features (4), their
+    offset (dx, dy) and the offset in the obstacle's heading frame; coordinates in [-1, 1]."""
+    dx, dy = x - ob[..., 0:1], y - ob[..., 1:2]
+    rot_x = ob[..., 3:4] * dx + ob[..., 2:3] * dy
+    rot_y = -ob[..., 2:3] * dx + ob[..., 3:4] * dy
+    return torch.cat([x, y, s, c, ob, dx, dy, rot_x, rot_y], -1)
+
+
 def layernorm_dual(ln: nn.LayerNorm, v, t):
     """v (N, T, d), t (N, 3, T, d) through a LayerNorm."""
     mu = v.mean(-1, keepdim=True)
@@ -127,10 +136,7 @@ class GPT(PotentialModel):
         x, y = poses[..., 0:1] * scale - 1.0, poses[..., 1:2] * scale - 1.0
         s, c = torch.sin(poses[..., 2:3]), torch.cos(poses[..., 2:3])
         local = self.probe(enc, poses)  # (B, Q, K*(C+1))
-        dx, dy = x - ob[..., 0:1], y - ob[..., 1:2]
-        rot_x = ob[..., 3:4] * dx + ob[..., 2:3] * dy  # offset in the obstacle's heading frame
-        rot_y = -ob[..., 2:3] * dx + ob[..., 3:4] * dy
-        fusion_in = torch.cat([x, y, s, c, ob, dx, dy, rot_x, rot_y], -1) * self.fusion_gain  # (B, Q, 12)
+        fusion_in = _fusion_input(x, y, s, c, ob) * self.fusion_gain  # (B, Q, 12)
         tokens = [
             self.tok_map(enc["g"])[:, None, :] + self.tok_local(local),  # (1) map
             self.tok_fp(enc["fp"])[:, None, :].expand(b, q, -1),  # (2) footprint
@@ -166,14 +172,13 @@ class GPT(PotentialModel):
             return v, v.new_zeros(b, q, 3, d)
 
         def coord(v, axis):  # _coord of the x (axis 0) or y (axis 1) coordinate as a dual
-            vals, ders = [v], [torch.full_like(v, scale)]
+            ders = [torch.full_like(v, scale)]
             for k in range(e.fourier):
                 f = math.pi * 2 ** k
-                vals += [torch.sin(v * f), torch.cos(v * f)]
                 ders += [torch.cos(v * f) * (f * scale), -torch.sin(v * f) * (f * scale)]
             dv = torch.cat(ders, -1)
             tan = [dv if i == axis else torch.zeros_like(dv) for i in range(3)]
-            return torch.cat(vals, -1), torch.stack(tan, 2)
+            return self._coord(v), torch.stack(tan, 2)
 
         lv, lt = probe_features_dual(enc, poses, self.probes, self.window)
         m_v, m_t = lin(self.tok_local, lv, lt)
@@ -181,9 +186,7 @@ class GPT(PotentialModel):
         tokens += [const(layer(ob[..., i:i + 1])) for i, layer in enumerate(self.tok_scalar)]
         tokens += [lin(self.tok_x, *coord(x, 0)), lin(self.tok_y, *coord(y, 1)),
                    lin(self.tok_sin, s, torch.stack([zero, zero, c], 2)), lin(self.tok_cos, c, torch.stack([zero, zero, -s], 2))]
-        dx, dy = x - ob[..., 0:1], y - ob[..., 1:2]
-        fusion_in = torch.cat([x, y, s, c, ob, dx, dy, ob[..., 3:4] * dx + ob[..., 2:3] * dy,
-                               -ob[..., 2:3] * dx + ob[..., 3:4] * dy], -1)  # (B, Q, 12), as in query()
+        fusion_in = _fusion_input(x, y, s, c, ob)  # (B, Q, 12)
         sc = torch.full_like(x, scale)
         z4 = torch.zeros(b, q, 4, dtype=x.dtype, device=x.device)
         f_x = torch.cat([sc, zero, zero, zero, z4, sc, zero, ob[..., 3:4] * sc, -ob[..., 2:3] * sc], -1)
