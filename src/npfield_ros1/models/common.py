@@ -169,9 +169,11 @@ def pose_features(poses: torch.Tensor, window_m: float, octaves: int) -> torch.T
     xy = poses[..., :2] * (2.0 / window_m) - 1.0
     th = poses[..., 2:3]
     feats = [xy, torch.sin(th), torch.cos(th)]
-    for k in range(octaves):
-        a = xy * (math.pi * 2 ** k)
-        feats += [torch.sin(a), torch.cos(a)]
+    if octaves:
+        # All octaves in one sin and one cos call (per-op overhead dominates at inference
+        # batch sizes); order per octave k: sin(x), sin(y), cos(x), cos(y).
+        a = xy.unsqueeze(-2) * xy.new_tensor([math.pi * 2 ** k for k in range(octaves)]).unsqueeze(-1)  # (..., K, 2)
+        feats.append(torch.stack([torch.sin(a), torch.cos(a)], -2).flatten(-3))  # (..., 4K)
     return torch.cat(feats, dim=-1)
 
 
@@ -286,9 +288,12 @@ def pose_features_dual(poses: torch.Tensor, window_m: float, octaves: int):
         return torch.stack([deriv * ex, deriv * ey, zero2], 2)
 
     tans = [xy_tangent(torch.ones_like(xy)), torch.stack([zero1, zero1, c], 2), torch.stack([zero1, zero1, -s], 2)]
-    for k in range(octaves):
-        f = math.pi * 2 ** k
-        tans += [xy_tangent(torch.cos(xy * f) * f), xy_tangent(-torch.sin(xy * f) * f)]
+    if octaves:  # the Fourier block, vectorised over octaves as in pose_features
+        f = xy.new_tensor([math.pi * 2 ** k for k in range(octaves)]).unsqueeze(-1)  # (K, 1)
+        ang = xy.unsqueeze(-2) * f  # (..., K, 2)
+        deriv = torch.stack([torch.cos(ang) * f, -torch.sin(ang) * f], -2)  # (..., K, 2 [sin, cos], 2 [x, y])
+        tans.append(torch.stack([(deriv * ex).flatten(-3), (deriv * ey).flatten(-3),
+                                 torch.zeros_like(deriv).flatten(-3)], 2))
     return pose_features(poses, window_m, octaves), torch.cat(tans, -1)
 
 

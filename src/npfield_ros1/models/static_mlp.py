@@ -16,7 +16,7 @@ from npfield_ros1.models.common import (
 @dataclass
 class StaticMLPConfig:
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
-    hidden: int = 256  # MLP width: ~0.2 M parameters in the head, fast on a CPU
+    hidden: int = 128  # MLP width: 256 measured 2.3 ms for potential + Jacobian (N = 10 x H), 128 meets the 2 ms target
     layers: int = 3  # hidden layers of the head
     horizon: int = 10  # steps the inference API returns (one frame each)
 
