@@ -5,6 +5,8 @@ base_local_planner: npfield_ros1/NPFieldDynamicMLP
 
 npfield_ros1/ThetaStar:
   robot_width: 0.66            # Husky width: Theta* inflates by half of it
+  preferred_clearance: 0.6     # m, ~half the footprint diagonal: paths keep this far from walls where they can
+  clearance_weight: 2.0        # extra cost per metre at the inflation edge (0: plain shortest path)
 
 npfield_ros1/NPFieldDynamicMLP: &npfield
   model: ""                    # empty: the shipped models/<variant>.pt

@@ -1,5 +1,8 @@
 """Any-angle Theta* on the occupancy grid, with the paper's simplified footprint: a circle
-whose diameter is the robot width, i.e. the grid inflated by half the width.
+whose diameter is the robot width, i.e. the grid inflated by half the width. Like
+costmap_2d's inflation layer under navfn, cells closer to an obstacle than a preferred
+clearance cost extra per metre, so paths keep to the middle of doorways and away from
+corners the 1.0 m long body has to turn around (the shortest path grazes them).
 
 Written by hand (no maintained Python Theta* exists) and compiled with numba: a 512 x 512
 grid corner to corner is planned in well under a second (see README).
@@ -18,37 +21,43 @@ from npfield_ros1.maps import GridMap
 from npfield_ros1.planners.base import GlobalPlanner, PlannerError, PlanResult
 from npfield_ros1.potential import occupancy_mask, sdf_cells
 
-SQRT2 = math.sqrt(2.0)
-
 
 @dataclass
 class ThetaStarConfig:
     robot_width: float = 0.66  # m, the Husky's width: inflation radius is half of it
     unknown_is_occupied: bool = True  # never plan through unobserved space
+    preferred_clearance: float = 0.6  # m, about half the footprint's diagonal: room to turn the body
+    # Extra cost per metre at the inflation edge (1 = doubles the length there), falling
+    # quadratically to 0 at preferred_clearance; 0 gives the plain shortest path.
+    clearance_weight: float = 2.0
 
     def __post_init__(self):
         if not self.robot_width >= 0:
             raise PlannerError("theta_star.robot_width must be >= 0")
+        if not self.clearance_weight >= 0 or not self.preferred_clearance >= 0:
+            raise PlannerError("theta_star.clearance_weight and preferred_clearance must be >= 0")
 
 
 @numba.njit(cache=True)
-def _los_cells(blocked, r0, c0, r1, c1):
-    """Line of sight between cell centres: the segment, sampled at a quarter cell, crosses
-    only free cells. Grazing a blocked corner can slip through; the inflation band (half the
+def _los_cost(blocked, cost, r0, c0, r1, c1):
+    """Cost of the straight segment between cell centres: its length [cells] times one
+    plus the mean cell cost along it, sampled at a quarter cell; -1 when it crosses a
+    blocked cell. Grazing a blocked corner can slip through; the inflation band (half the
     robot width) is the margin that absorbs it."""
     n = max(abs(r1 - r0), abs(c1 - c0)) * 4 + 1
+    acc = 0.0
     for i in range(n + 1):
         t = i / n
-        r = r0 + (r1 - r0) * t
-        c = c0 + (c1 - c0) * t
-        ri, ci = int(math.floor(r + 0.5)), int(math.floor(c + 0.5))
+        ri = int(math.floor(r0 + (r1 - r0) * t + 0.5))
+        ci = int(math.floor(c0 + (c1 - c0) * t + 0.5))
         if blocked[ri, ci]:
-            return False
-    return True
+            return -1.0
+        acc += cost[ri, ci]
+    return math.hypot(r1 - r0, c1 - c0) * (1.0 + acc / (n + 1))
 
 
 @numba.njit(cache=True)
-def _theta_star(blocked, sr, sc, gr, gc):
+def _theta_star(blocked, cost, sr, sc, gr, gc):
     h, w = blocked.shape
     n = h * w
     g = np.full(n, np.inf)
@@ -82,10 +91,13 @@ def _theta_star(blocked, sr, sc, gr, gc):
                 continue
             if drs[k] != 0 and dcs[k] != 0 and (blocked[r, nc] or blocked[nr, c]):
                 continue  # no corner cutting
-            if _los_cells(blocked, pr, pc, nr, nc):
-                cand, par = g[p] + math.hypot(nr - pr, nc - pc), p
-            else:
-                cand, par = g[s] + (SQRT2 if drs[k] != 0 and dcs[k] != 0 else 1.0), s
+            # Theta*'s two candidates, compared by cost (with costs, the parent's line of
+            # sight is not always the cheaper one); ties go to the parent (fewer vertices).
+            cand, par = g[s] + _los_cost(blocked, cost, r, c, nr, nc), s
+            if p != s:
+                c_los = _los_cost(blocked, cost, pr, pc, nr, nc)
+                if c_los >= 0.0 and g[p] + c_los <= cand + 1e-9:
+                    cand, par = g[p] + c_los, p
             if cand < g[t]:
                 g[t] = cand
                 parent[t] = par
@@ -113,12 +125,26 @@ class ThetaStarPlanner(GlobalPlanner):
     def from_config(cls, config, **_):
         return cls(config if isinstance(config, ThetaStarConfig) else from_dict(ThetaStarConfig, config, "theta_star"))
 
-    def inflated(self, grid: GridMap, occ=None) -> np.ndarray:
-        """(H, W) bool: cells where the robot's circle would touch an obstacle."""
+    def _clearance_m(self, grid: GridMap, occ=None) -> np.ndarray:
+        """(H, W) distance [m] to the nearest occupied cell's border."""
         if occ is None:
             occ = occupancy_mask(grid.data, self.cfg.unknown_is_occupied)
-        clearance_m = sdf_cells(occ) * grid.resolution  # to the nearest occupied cell's border
+        if self.cfg.unknown_is_occupied:  # beyond the map's edge is unobserved too
+            return sdf_cells(np.pad(occ, 1, constant_values=True))[1:-1, 1:-1] * grid.resolution
+        return sdf_cells(occ) * grid.resolution
+
+    def inflated(self, grid: GridMap, occ=None, clearance_m=None) -> np.ndarray:
+        """(H, W) bool: cells where the robot's circle would touch an obstacle."""
+        if clearance_m is None:
+            clearance_m = self._clearance_m(grid, occ)
         return clearance_m < 0.5 * self.cfg.robot_width
+
+    def clearance_cost(self, clearance_m: np.ndarray) -> np.ndarray:
+        """(H, W) extra cost per metre: clearance_weight at the inflation edge, falling
+        quadratically to 0 at preferred_clearance."""
+        r0 = 0.5 * self.cfg.robot_width
+        r1 = max(self.cfg.preferred_clearance, r0 + 1e-6)
+        return self.cfg.clearance_weight * np.clip((r1 - clearance_m) / (r1 - r0), 0.0, 1.0) ** 2
 
     def _cell(self, grid: GridMap, p, what):
         x, y = float(p[0]), float(p[1])
@@ -136,7 +162,8 @@ class ThetaStarPlanner(GlobalPlanner):
         if s is None or g is None:
             return PlanResult(False, message="%s lies outside the map" % ("start" if s is None else "goal"))
         occ = occupancy_mask(grid.data, self.cfg.unknown_is_occupied)
-        blocked = self.inflated(grid, occ)
+        clearance_m = self._clearance_m(grid, occ)
+        blocked = self.inflated(grid, clearance_m=clearance_m)
         if occ[g]:
             return PlanResult(False, message="goal lies in an obstacle")
         if blocked[g]:
@@ -145,7 +172,7 @@ class ThetaStarPlanner(GlobalPlanner):
             return PlanResult(False, message="start lies in an obstacle")
         blocked = blocked.copy()
         blocked[s] = False  # a robot already inside the inflation band may still drive out of it
-        cells, expansions, cost = _theta_star(blocked, s[0], s[1], g[0], g[1])
+        cells, expansions, cost = _theta_star(blocked, self.clearance_cost(clearance_m), s[0], s[1], g[0], g[1])
         if len(cells) == 0:
             return PlanResult(False, message="no path: goal unreachable (enclosed or blocked)", expansions=int(expansions))
         res = grid.resolution

@@ -12,13 +12,46 @@ def _planner(**cfg):
 
 
 def test_straight_line_in_free_space():
-    grid = GridMap(np.zeros((40, 60), np.int8), 0.1, (-1.0, 2.0))
-    r = _planner().make_plan(grid, (-0.5, 2.5), (4.5, 5.5))
+    grid = GridMap(np.zeros((60, 80), np.int8), 0.1, (-1.0, 2.0))
+    r = _planner().make_plan(grid, (0.0, 3.0), (5.0, 6.0))
     assert r.success
     assert len(r.path) == 2  # any-angle: one segment
-    assert r.cost == pytest.approx(math.hypot(5.0, 3.0))
-    np.testing.assert_allclose(r.path[0], (-0.5, 2.5))
-    np.testing.assert_allclose(r.path[-1], (4.5, 5.5))
+    assert r.cost == pytest.approx(math.hypot(5.0, 3.0))  # nowhere near a wall: no clearance cost
+    np.testing.assert_allclose(r.path[0], (0.0, 3.0))
+    np.testing.assert_allclose(r.path[-1], (5.0, 6.0))
+
+
+def _doorway():
+    """A wall across a 6 x 6 m room at y = 3 m with a 1.0 m doorway at x in [2, 3]."""
+    data = np.zeros((60, 60), np.int8)
+    data[29:31, :20] = data[29:31, 30:] = 100
+    return GridMap(data, 0.1)
+
+
+def test_clearance_cost_centres_the_path_in_a_doorway():
+    """The shortest path grazes the doorway's jamb at half the robot width; with the
+    clearance cost (costmap_2d-style inflation) it crosses the wall line near the doorway's
+    middle."""
+    grid = _doorway()
+    start, goal = (5.0, 1.0), (5.0, 5.0)  # through the doorway and back: the right jamb is the corner
+
+    def crossing_x(plan):  # x where the path crosses the wall line y = 3 m
+        for a, b in zip(plan.path[:-1], plan.path[1:]):
+            if (a[1] - 3.0) * (b[1] - 3.0) <= 0:
+                return a[0] + (3.0 - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+    plain = _planner(clearance_weight=0.0).make_plan(grid, start, goal)
+    costed = _planner().make_plan(grid, start, goal)
+    assert plain.success and costed.success
+    assert crossing_x(plain) - 2.5 > 0.12  # grazes the jamb at x = 3 m (0.33 m + a corner cut)
+    assert abs(crossing_x(costed) - 2.5) < 0.08
+    assert plain.cost <= costed.cost < 1.05 * plain.cost  # the price: a slightly longer path
+
+
+def test_map_edge_counts_as_unknown():
+    grid = GridMap(np.zeros((50, 50), np.int8), 0.1)
+    r = _planner().make_plan(grid, (2.5, 2.5), (4.85, 2.5))  # 0.15 m from the edge
+    assert not r.success and "half the robot width" in r.message
+    assert _planner(unknown_is_occupied=False).make_plan(grid, (2.5, 2.5), (4.85, 2.5)).success
 
 
 def test_detour_around_wall_keeps_half_width_clearance():
