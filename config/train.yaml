@@ -21,8 +21,8 @@ common:
 # by side, then StaticMLP. DynamicMLP and GPT were started with 6000 and switched to 10000
 # at steps 1250 and 2000 (resume with --steps: the cosine re-spans the new count; early in
 # the schedule the LR barely changes). About 65 min (DynamicMLP), 21 min (StaticMLP) and
-# 95 min (GPT) of one core each (StaticMLP at hidden 128: 16 min); the shipped GPT was then resumed with --steps 14000 on two
-# threads (a warm restart, 21 min).
+# 95 min (GPT) of one core each (StaticMLP at hidden 128: 16 min). The shipped GPT was then
+# resumed on two threads with --steps 14000 and again to 27000 (warm restarts, ~75 min).
 static_mlp:
   steps: 4000
 dynamic_mlp:

@@ -164,15 +164,21 @@ def potential_loss(pred: torch.Tensor, target: torch.Tensor, dist: torch.Tensor,
     return (w * (pred - target) ** 2).mean()
 
 
+def fourier_angles(xy: torch.Tensor, octaves: int):
+    """(..., 2) scaled coordinates -> angles xy * pi 2^k (..., K, 2) and the factors (K, 1):
+    all octaves in one tensor, so one sin and one cos call cover them (per-op overhead
+    dominates at inference batch sizes)."""
+    f = xy.new_tensor([math.pi * 2 ** k for k in range(octaves)]).unsqueeze(-1)
+    return xy.unsqueeze(-2) * f, f
+
+
 def pose_features(poses: torch.Tensor, window_m: float, octaves: int) -> torch.Tensor:
     """(..., 3) poses -> (..., 4 + 4*octaves): x, y scaled to [-1, 1], sin, cos, Fourier(x, y)."""
     xy = poses[..., :2] * (2.0 / window_m) - 1.0
     th = poses[..., 2:3]
     feats = [xy, torch.sin(th), torch.cos(th)]
-    if octaves:
-        # All octaves in one sin and one cos call (per-op overhead dominates at inference
-        # batch sizes); order per octave k: sin(x), sin(y), cos(x), cos(y).
-        a = xy.unsqueeze(-2) * xy.new_tensor([math.pi * 2 ** k for k in range(octaves)]).unsqueeze(-1)  # (..., K, 2)
+    if octaves:  # order per octave k: sin(x), sin(y), cos(x), cos(y)
+        a, _ = fourier_angles(xy, octaves)  # (..., K, 2)
         feats.append(torch.stack([torch.sin(a), torch.cos(a)], -2).flatten(-3))  # (..., 4K)
     return torch.cat(feats, dim=-1)
 
@@ -288,9 +294,8 @@ def pose_features_dual(poses: torch.Tensor, window_m: float, octaves: int):
         return torch.stack([deriv * ex, deriv * ey, zero2], 2)
 
     tans = [xy_tangent(torch.ones_like(xy)), torch.stack([zero1, zero1, c], 2), torch.stack([zero1, zero1, -s], 2)]
-    if octaves:  # the Fourier block, vectorised over octaves as in pose_features
-        f = xy.new_tensor([math.pi * 2 ** k for k in range(octaves)]).unsqueeze(-1)  # (K, 1)
-        ang = xy.unsqueeze(-2) * f  # (..., K, 2)
+    if octaves:  # the Fourier block, in pose_features' order
+        ang, f = fourier_angles(xy, octaves)  # (..., K, 2), (K, 1)
         deriv = torch.stack([torch.cos(ang) * f, -torch.sin(ang) * f], -2)  # (..., K, 2 [sin, cos], 2 [x, y])
         tans.append(torch.stack([(deriv * ex).flatten(-3), (deriv * ey).flatten(-3),
                                  torch.zeros_like(deriv).flatten(-3)], 2))

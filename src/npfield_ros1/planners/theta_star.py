@@ -129,9 +129,8 @@ class ThetaStarPlanner(GlobalPlanner):
         """(H, W) distance [m] to the nearest occupied cell's border."""
         if occ is None:
             occ = occupancy_mask(grid.data, self.cfg.unknown_is_occupied)
-        if self.cfg.unknown_is_occupied:  # beyond the map's edge is unobserved too
-            return sdf_cells(np.pad(occ, 1, constant_values=True))[1:-1, 1:-1] * grid.resolution
-        return sdf_cells(occ) * grid.resolution
+        # Beyond the map's edge is unobserved too.
+        return sdf_cells(occ, edge_occupied=self.cfg.unknown_is_occupied) * grid.resolution
 
     def inflated(self, grid: GridMap, occ=None, clearance_m=None) -> np.ndarray:
         """(H, W) bool: cells where the robot's circle would touch an obstacle."""

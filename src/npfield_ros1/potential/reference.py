@@ -53,11 +53,15 @@ def occupancy_mask(grid: np.ndarray, unknown_is_occupied: bool = True, threshold
     return occ
 
 
-def sdf_cells(occupied: np.ndarray) -> np.ndarray:
-    """Signed distance field in cells, (H, W) float32, from an occupancy mask (H, W) bool."""
+def sdf_cells(occupied: np.ndarray, edge_occupied: bool = False) -> np.ndarray:
+    """Signed distance field in cells, (H, W) float32, from an occupancy mask (H, W) bool.
+    ``edge_occupied``: what lies past the array's border counts as occupied (the unknown
+    beyond a map's edge), so distances also stop at the border."""
     occ = np.asarray(occupied, dtype=bool)
     if occ.ndim != 2 or occ.size == 0:
         raise PotentialError("occupancy mask must be a non-empty 2-D array, got shape %s" % (occ.shape,))
+    if edge_occupied:
+        return sdf_cells(np.pad(occ, 1, constant_values=True))[1:-1, 1:-1]
     if not occ.any():
         return np.full(occ.shape, np.inf, dtype=np.float32)
     if occ.all():

@@ -22,7 +22,7 @@ def _free_far_pair(grid: GridMap, rng, min_dist=6.0, clearance=0.7):
 
     # The map's edge counts as a wall: beyond it is unknown, where no plan may go (a goal
     # 0.4 m from the edge cannot be reached heading out: the body is 1.0 m long).
-    sdf_m = sdf_cells(np.pad(occupancy_mask(grid.data), 1, constant_values=True))[1:-1, 1:-1] * grid.resolution
+    sdf_m = sdf_cells(occupancy_mask(grid.data), edge_occupied=True) * grid.resolution
     # Both ends in the largest region the robot's circle can reach (Theta*'s inflation).
     labels, n = ndimage.label(sdf_m > 0.33)
     if n == 0:
