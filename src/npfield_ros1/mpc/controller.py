@@ -26,7 +26,7 @@ import numpy as np
 
 from npfield_ros1.config import ConfigError
 from npfield_ros1.geometry import ObstacleSet, reference_trajectory, transform_points, validate_path
-from npfield_ros1.geometry.kinematics import DiffDriveLimits
+from npfield_ros1.geometry.kinematics import DiffDriveLimits, rk4_step
 from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.geometry.polygon import validate_polygon
 from npfield_ros1.maps import GridMap, crop_cells, resample
@@ -116,8 +116,10 @@ class NPFieldMPC:
         self.nv = nv
         self.qp = ca.conic("mpc_qp", cfg.qp_solver, {"h": ca.Sparsity.dense(nv, nv), "a": ca.Sparsity.dense(4 * n, nv)},
                            {"print_iter": False, "print_header": False} if cfg.qp_solver == "qrqp" else {})
-        self.prev_U = None
+        self.prev_U = None  # controls (N, 2) of the plan being executed
         self.prev_X = None
+        self.plan_t0 = None  # clock time at which that plan's stage 0 began
+        self.plan_n = n  # its first plan_n stages are plan controls; the base brakes after them
         self.detour = None  # (name, sign) of the side kept while a walker is being passed
         self.force_failure = False  # test hook: make the next solve fail
 
@@ -254,14 +256,73 @@ class NPFieldMPC:
         return False
 
     def _braking(self, x0):
+        """Controls (N, 2) that stop the base at a_max with omega = 0 (what the rollout of a
+        plan with zero plan stages executes; the per-stage values serve as a warm start)."""
         lim, n = self.cfg.limits, self.cfg.horizon
         U = np.zeros((n, 2))
         v = x0[3]
         for k in range(n):
-            a = -min(lim.a_max, max(v, 0.0) / self.cfg.dt) if v > 0 else min(lim.a_max, -v / self.cfg.dt)
-            U[k, 0] = a
-            v += a * self.cfg.dt
+            U[k, 0] = -math.copysign(min(lim.a_max, abs(v) / self.cfg.dt), v) if v != 0 else 0.0
+            v += U[k, 0] * self.cfg.dt
         return U
+
+    def _segment(self, s, a, w, T, lo, hi):
+        """Integrate constant (a, omega) for T seconds; the speed stops at ``lo``/``hi``
+        (cmd_vel saturates there) and omega goes on from that instant."""
+        v_end = s[3] + a * T
+        bound = hi if v_end > hi else lo if v_end < lo else None
+        if bound is None or a == 0.0:
+            return rk4_step(s, (a, w), T)
+        t_hit = min(T, max(0.0, (bound - s[3]) / a))
+        s = rk4_step(s, (a, w), t_hit)
+        s[3] = bound
+        return rk4_step(s, (0.0, w), T - t_hit)
+
+    def _rollout_exec(self, x0, U, n_plan=None, shift=0.0):
+        """(N+1, 4) states at t = 0, dt, .., N dt of what the base does when it executes
+        plan time [shift, shift + N dt) of ``U`` (stage j on [j dt, (j + 1) dt)) from the
+        measured state ``x0``: the speed saturates at the limits as velocity_command clips
+        it, and from plan time n_plan * dt on the base brakes at a_max to a stop, omega 0.
+
+        Unlike :meth:`_rollout` (the SQP's model, linear in v), this is what the safety
+        check needs for fallbacks: a stop inside a stage, and a plan re-checked 0.1 s
+        after it was made (one control cycle, a fifth of a stage)."""
+        c, n = self.cfg, self.cfg.horizon
+        n_plan = n if n_plan is None else n_plan
+        lim, dt = c.limits, c.dt
+        s = np.asarray(x0, dtype=np.float64).copy()
+        out = [s.copy()]
+        tau = float(shift)
+        for k in range(1, n + 1):
+            t_out = shift + k * dt
+            while tau < t_out - 1e-9:
+                j = int(math.floor(tau / dt + 1e-9))
+                t_next = min(t_out, (j + 1) * dt)
+                if j < n_plan:
+                    s = self._segment(s, U[j, 0], U[j, 1], t_next - tau, lim.v_min, lim.v_max)
+                elif s[3] != 0.0:
+                    a = -math.copysign(lim.a_max, s[3])
+                    s = self._segment(s, a, 0.0, t_next - tau, min(0.0, s[3]), max(0.0, s[3]))
+                tau = t_next
+            out.append(s.copy())
+        return np.array(out)
+
+    def _plan_shift(self, t):
+        """Time [s] since the executed plan began: the clock when the caller gives one, else
+        one stage per call (callers that step without time)."""
+        if self.plan_t0 is not None and t > self.plan_t0:
+            return t - self.plan_t0
+        return self.cfg.dt
+
+    def _warm_start(self, tau):
+        """The executed plan's controls re-sampled at plan time tau + k dt (stage averages:
+        a cycle of 0.1 s moves a fifth of a 0.5 s stage); the last control is held."""
+        n, dt = self.cfg.horizon, self.cfg.dt
+        U = self.prev_U
+        pos = tau / dt + np.arange(n)  # (N,) in stages
+        j = np.minimum(np.floor(pos).astype(int), n - 1)
+        f = (pos - np.floor(pos))[:, None]
+        return (1 - f) * U[j] + f * U[np.minimum(j + 1, n - 1)]
 
     def _solve(self, x0, ref, ctx, window, U, budget=None):
         """SQP from controls ``U``: returns (U, X, stage potentials, iterations, status)."""
@@ -326,11 +387,9 @@ class NPFieldMPC:
         t_crop = time.perf_counter()
         ctx = self.pot.encode(window.grid, self.footprint, obs_local[inside])
         t_enc = time.perf_counter()
-        # Warm start: shift the previous controls, re-simulate from the measured state.
-        if self.prev_U is not None:
-            U0 = np.vstack([self.prev_U[1:], self.prev_U[-1:]])
-        else:
-            U0 = np.zeros((n, 2))
+        # Warm start: the executed plan moved on by the time since it began.
+        tau = self._plan_shift(t)
+        U0 = self._warm_start(tau) if self.prev_U is not None else np.zeros((n, 2))
         # A side chosen to pass a walker is kept while the walker is near and ahead: one
         # solve per cycle instead of re-deciding (two extra solves) every cycle.
         if self.detour is not None and not self._obstacle_ahead(x0, near):
@@ -366,26 +425,37 @@ class NPFieldMPC:
                         break
             if not safe:
                 fallback = "unsafe_plan"
+        u0 = U[0].copy()
+        plan = (U, n, t)  # what the next cycle continues from: (controls, plan stages, start)
         if fallback is not None:
             # 1) the optimised plan up to its first unsafe stage, braking from there (keeps
-            #    progress while stopping short of the predicted contact); 2) the previous
-            #    plan shifted by one cycle; 3) brake now. The first that checks safe is used.
+            #    progress while stopping short of the predicted contact); 2) the plan being
+            #    executed, continued from now (it checked safe when chosen); 3) brake now.
+            #    The first that checks safe is used. All three are rolled out as the base
+            #    executes them (speed saturating, stops inside a stage).
             candidates = []
             if fallback == "unsafe_plan" and first_bad is not None and first_bad >= 3:
                 keep = first_bad - 2
-                Xk = X[keep]
-                candidates.append(("truncated", np.vstack([U[:keep], self._braking(Xk)[: n - keep]])))
+                Ut = np.vstack([U[:keep], self._braking(X[keep])[: n - keep]])
+                candidates.append(("truncated", Ut, keep, 0.0, (Ut, keep, t)))
             if self.prev_U is not None:
-                candidates.append(("shifted_previous", np.vstack([self.prev_U[1:], self.prev_U[-1:]])))
-            candidates.append(("braking", self._braking(x0)))
-            for name, Uc in candidates:
-                Xc = self._rollout(x0, Uc)
+                candidates.append(("shifted_previous", self.prev_U, self.plan_n, tau, None))
+            Ub = self._braking(x0)
+            candidates.append(("braking", Ub, 0, 0.0, (Ub, 0, t)))
+            for name, Uc, n_plan, shift, new_plan in candidates:
+                Xc = self._rollout_exec(x0, Uc, n_plan, shift)
                 safe, min_sdf, d_obs, _ = self._safety(Xc, wmap, near, sdf)
                 if safe or name == "braking":
-                    U, X = Uc, Xc
+                    j = int(math.floor(shift / c.dt + 1e-9))
+                    if j < n_plan:
+                        u0 = Uc[j].copy()
+                    else:  # braking at a_max, as rolled out (cmd_vel clipping stops it at 0)
+                        u0 = np.array([-math.copysign(c.limits.a_max, x0[3]) if x0[3] != 0 else 0.0, 0.0])
+                    U, X, plan = Uc, Xc, new_plan
                     status = "%s:%s" % (fallback, name)
                     break
-        self.prev_U = U
+        if plan is not None:  # a continued plan keeps its controls and start time
+            self.prev_U, self.plan_n, self.plan_t0 = plan
         self.prev_X = X
         t_end = time.perf_counter()
         info = {
@@ -395,7 +465,8 @@ class NPFieldMPC:
             "time_total": t_end - t_start, "min_clearance_cells": min_sdf, "min_obstacle_distance": d_obs,
             "potential": vals.tolist(), "reference": ref, "window_origin": window.origin.tolist(),
         }
-        return U[0].copy(), X, info
+        return u0, X, info
 
     def reset(self):
-        self.prev_U = self.prev_X = self.detour = None
+        self.prev_U = self.prev_X = self.detour = self.plan_t0 = None
+        self.plan_n = self.cfg.horizon

@@ -110,6 +110,42 @@ def test_forced_solver_failure_falls_back(potential):
     assert info["status"] == "solver_failed:braking" and u[0] < 0  # no previous plan: brake
 
 
+def test_braking_rollout_stops_where_the_base_stops(potential):
+    """Braking is rolled out at a_max with the stop inside a stage, and re-planning it one
+    control cycle later predicts the same stopping point (a stop that never arrives, each
+    cycle braking over a fresh stage while the base keeps creeping, hit a wall end)."""
+    mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
+    lim = mpc.cfg.limits
+    x0 = np.array([1.0, 2.0, 0.3, 0.3])
+    X = mpc._rollout_exec(x0, mpc._braking(x0), n_plan=0)
+    stop = 0.3 ** 2 / (2 * lim.a_max)
+    np.testing.assert_allclose(np.hypot(*(X[-1, :2] - x0[:2])), stop, atol=1e-9)
+    assert X[-1, 3] == 0.0 and (X[:, 3] >= 0).all()
+    # Execute 0.1 s of it as the planner commands it (v + a dt), then brake again.
+    s = rk4_step(x0, (-lim.a_max, 0.0), 0.1)
+    X2 = mpc._rollout_exec(s, mpc._braking(s), n_plan=0)
+    np.testing.assert_allclose(X2[-1, :2], X[-1, :2], atol=1e-9)
+
+
+def test_previous_plan_continued_from_the_clock(potential):
+    """The continued plan 0.1 s on is the same motion as the plan made 0.1 s earlier."""
+    mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
+    U = np.column_stack([np.linspace(0.4, -0.4, 10), np.linspace(0.5, -0.5, 10)])
+    x0 = np.array([1.0, 2.0, 0.3, 0.2])
+    fine = [x0]
+    for _ in range(60):  # 0.1 s steps along the plan, as the base drives it
+        t = 0.1 * (len(fine) - 1)
+        j = min(int(t / 0.5 + 1e-9), 9)
+        fine.append(mpc._segment(fine[-1], U[j, 0], U[j, 1], 0.1, mpc.cfg.limits.v_min, mpc.cfg.limits.v_max))
+    fine = np.array(fine)
+    X = mpc._rollout_exec(fine[1], U, shift=0.1)  # re-checked one cycle later
+    np.testing.assert_allclose(X[:10, :2], fine[1::5][:10, :2], atol=1e-6)  # X[10] brakes: past the plan
+    assert (fine[:, 3] >= mpc.cfg.limits.v_min - 1e-12).all()  # the speed saturates at v_min
+    mpc.prev_U, mpc.plan_t0 = U, 3.0
+    assert mpc._plan_shift(3.1) == pytest.approx(0.1)
+    np.testing.assert_allclose(mpc._warm_start(0.1)[0], 0.8 * U[0] + 0.2 * U[1])
+
+
 def test_safety_check_rejects_plan_through_wall(potential):
     data = np.zeros((60, 100), np.int8)
     data[:, 40:44] = 100  # a wall across the whole map
