@@ -22,7 +22,8 @@ common:
 # at steps 1250 and 2000 (resume with --steps: the cosine re-spans the new count; early in
 # the schedule the LR barely changes). About 65 min (DynamicMLP), 21 min (StaticMLP) and
 # 95 min (GPT) of one core each (StaticMLP at hidden 128: 16 min). The shipped GPT was then
-# resumed on two threads with --steps 14000 and again to 27000 (warm restarts, ~75 min).
+# resumed on two threads with --steps 14000, again to 27000 (warm restarts, ~75 min) and to
+# 43000 (~100 min).
 static_mlp:
   steps: 4000
 dynamic_mlp:
