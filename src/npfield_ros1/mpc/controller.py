@@ -256,8 +256,9 @@ class NPFieldMPC:
         return False
 
     def _braking(self, x0):
-        """Controls (N, 2) that stop the base at a_max with omega = 0 (what the rollout of a
-        plan with zero plan stages executes; the per-stage values serve as a warm start)."""
+        """Controls (N, 2), omega = 0, whose stage averages stop the base: the warm start
+        (and filler) of a braking plan. What the base executes and :meth:`_rollout_exec`
+        rolls out for stages past the plan is :meth:`_control`'s braking at a_max."""
         lim, n = self.cfg.limits, self.cfg.horizon
         U = np.zeros((n, 2))
         v = x0[3]
@@ -278,6 +279,17 @@ class NPFieldMPC:
         s[3] = bound
         return rk4_step(s, (0.0, w), T - t_hit)
 
+    def _control(self, U, n_plan, tau, v):
+        """(a, omega, v_lo, v_hi) executed at plan time ``tau`` with speed ``v``: stage j's
+        controls while j < n_plan (speed within the limits), else braking at a_max with
+        omega = 0 until the speed reaches 0."""
+        lim = self.cfg.limits
+        j = int(math.floor(tau / self.cfg.dt + 1e-9))
+        if j < n_plan:
+            return U[j, 0], U[j, 1], lim.v_min, lim.v_max
+        a = -math.copysign(lim.a_max, v) if v != 0 else 0.0
+        return a, 0.0, min(0.0, v), max(0.0, v)
+
     def _rollout_exec(self, x0, U, n_plan=None, shift=0.0):
         """(N+1, 4) states at t = 0, dt, .., N dt of what the base does when it executes
         plan time [shift, shift + N dt) of ``U`` (stage j on [j dt, (j + 1) dt)) from the
@@ -287,22 +299,17 @@ class NPFieldMPC:
         Unlike :meth:`_rollout` (the SQP's model, linear in v), this is what the safety
         check needs for fallbacks: a stop inside a stage, and a plan re-checked 0.1 s
         after it was made (one control cycle, a fifth of a stage)."""
-        c, n = self.cfg, self.cfg.horizon
+        n, dt = self.cfg.horizon, self.cfg.dt
         n_plan = n if n_plan is None else n_plan
-        lim, dt = c.limits, c.dt
         s = np.asarray(x0, dtype=np.float64).copy()
         out = [s.copy()]
         tau = float(shift)
         for k in range(1, n + 1):
             t_out = shift + k * dt
             while tau < t_out - 1e-9:
-                j = int(math.floor(tau / dt + 1e-9))
-                t_next = min(t_out, (j + 1) * dt)
-                if j < n_plan:
-                    s = self._segment(s, U[j, 0], U[j, 1], t_next - tau, lim.v_min, lim.v_max)
-                elif s[3] != 0.0:
-                    a = -math.copysign(lim.a_max, s[3])
-                    s = self._segment(s, a, 0.0, t_next - tau, min(0.0, s[3]), max(0.0, s[3]))
+                t_next = min(t_out, (math.floor(tau / dt + 1e-9) + 1) * dt)
+                a, w, lo, hi = self._control(U, n_plan, tau, s[3])
+                s = self._segment(s, a, w, t_next - tau, lo, hi)
                 tau = t_next
             out.append(s.copy())
         return np.array(out)
@@ -446,11 +453,7 @@ class NPFieldMPC:
                 Xc = self._rollout_exec(x0, Uc, n_plan, shift)
                 safe, min_sdf, d_obs, _ = self._safety(Xc, wmap, near, sdf)
                 if safe or name == "braking":
-                    j = int(math.floor(shift / c.dt + 1e-9))
-                    if j < n_plan:
-                        u0 = Uc[j].copy()
-                    else:  # braking at a_max, as rolled out (cmd_vel clipping stops it at 0)
-                        u0 = np.array([-math.copysign(c.limits.a_max, x0[3]) if x0[3] != 0 else 0.0, 0.0])
+                    u0 = np.array(self._control(Uc, n_plan, shift, x0[3])[:2], dtype=np.float64)
                     U, X, plan = Uc, Xc, new_plan
                     status = "%s:%s" % (fallback, name)
                     break
