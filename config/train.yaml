@@ -12,6 +12,7 @@ common:
   lambda_map: 1.0           # auxiliary occupancy loss weight
   alpha: 2.0                # w(d) = 1 + alpha exp(-(d/sigma)^2 / 2)
   sigma: 0.5                # m
+  near_dynamic: 0.0         # share of a frame's queries redrawn within 1.25 m of the walker's track
   val_every: 250
   val_frames: 64
   seed: 0
@@ -22,8 +23,8 @@ common:
 # at steps 1250 and 2000 (resume with --steps: the cosine re-spans the new count; early in
 # the schedule the LR barely changes). About 65 min (DynamicMLP), 21 min (StaticMLP) and
 # 95 min (GPT) of one core each (StaticMLP at hidden 128: 16 min). The shipped GPT was then
-# resumed on two threads with --steps 14000, again to 27000 (warm restarts, ~75 min) and to
-# 43000 (~100 min).
+# resumed on two threads with --steps 14000, again to 27000 (warm restarts, ~75 min), to
+# 43000 (~100 min) and to 60000 with near_dynamic: 0.5 (~115 min; uniform queries before).
 static_mlp:
   steps: 4000
 dynamic_mlp:
@@ -32,3 +33,4 @@ gpt:
   steps: 10000              # a GPT step costs ~2x an MLP step on the CPU
   queries_per_frame: 32     # 21 tokens per query: keep a step at about 1000 queries on a CPU
   lr: 0.001
+  near_dynamic: 0.5         # 32 uniform queries put ~1 in 9 samples near the walker, where the horizon matters

@@ -17,8 +17,12 @@ from npfield_ros1.models.errors import ModelError
 
 
 class BatchSampler:
-    def __init__(self, ds: PotentialDataset, split: str, dynamic: bool, seed: int, stress: bool = False):
+    def __init__(self, ds: PotentialDataset, split: str, dynamic: bool, seed: int, stress: bool = False,
+                 near_dynamic: float = 0.0, near_radius: float = 1.25):
+        if not 0.0 <= near_dynamic <= 1.0 or not near_radius > 0:
+            raise ModelError("near_dynamic must lie in [0, 1] and near_radius (m) be positive")
         self.ds, self.dynamic, self.stress = ds, dynamic, stress
+        self.near_dynamic, self.near_radius = near_dynamic, near_radius
         self.ids = np.asarray(ds.split("stress" if stress else split))
         if len(self.ids) == 0:
             raise ModelError("%s: split %r is empty" % (ds.root, split))
@@ -69,6 +73,19 @@ class BatchSampler:
         target = dequantise(target)
         return grid, self.fp_images[f], poses, obs_track[0], target, dist.astype(np.float32)
 
+    def _near_track(self, i, d, cells):
+        """Redraw a ``near_dynamic`` share of ``cells`` among cells within ``near_radius`` of
+        the obstacle's positions k = 1..H: only there does the potential change over the
+        horizon, and uniform cells put about one query in eight there."""
+        track = np.asarray(self.ds.get("obstacles", i)[d])[1:, :2]  # (H, 2) m, window frame
+        d2 = ((self.xy[:, None, :] - track[None]) ** 2).sum(-1).min(1)  # (C,) m^2
+        near = np.flatnonzero(d2 < self.near_radius ** 2)
+        n = int(round(self.near_dynamic * len(cells)))
+        if near.size and n:
+            cells = cells.copy()
+            cells[:n] = self.rng.choice(near, n)
+        return cells
+
     def sample(self, frames: int, queries: int):
         cols = {k: [] for k in ("grid", "fp", "poses", "obstacle", "target", "dist")}
         n_cells = self.size * self.size
@@ -81,6 +98,8 @@ class BatchSampler:
             ps = self.rng.integers(0, p_per, queries)
             if self.dynamic:
                 step = "absent" if (not self.stress and self.rng.random() < 1 / 31) else None
+                if step is None and self.near_dynamic > 0:
+                    cells = self._near_track(i, d, cells)
             else:
                 step = int(self.rng.integers(1, self.h + 1)) if (self.stress or self.rng.random() > 1 / 31) else 0
             for k, v in zip(cols, self.frame(i, d, f, cells, ps, step)):

@@ -31,6 +31,7 @@ class TrainConfig:
     lambda_map: float = 1.0  # weight of the auxiliary occupancy loss
     alpha: float = 2.0  # extra weight near the dynamic obstacle
     sigma: float = 0.5  # m, width of that weighting
+    near_dynamic: float = 0.0  # share of a frame's queries drawn near the obstacle's track (0: uniform)
     val_every: int = 250  # steps between validation + checkpoint
     val_frames: int = 64  # frames in the fixed validation batch
     seed: int = 0
@@ -42,6 +43,8 @@ class TrainConfig:
             raise ConfigError("train: steps, batch sizes, val_every, val_frames and threads must be >= 1")
         if not self.lr > 0:
             raise ConfigError("train.lr must be positive")
+        if not 0.0 <= self.near_dynamic <= 1.0:
+            raise ConfigError("train.near_dynamic must lie in [0, 1]")
 
 
 def load_train_config(path, variant: str):
@@ -112,7 +115,8 @@ def train(variant: str, data_dir, out, cfg: TrainConfig, model_overrides=None, d
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(model)
     dynamic = core.dynamic
-    sampler = BatchSampler(ds, "train", dynamic, seed=cfg.seed * 1000 + rank + 7919 * step0)
+    sampler = BatchSampler(ds, "train", dynamic, seed=cfg.seed * 1000 + rank + 7919 * step0,
+                           near_dynamic=cfg.near_dynamic)
     val_batch = _to(BatchSampler(ds, "val", dynamic, seed=12345).sample(cfg.val_frames, cfg.queries_per_frame), device)
     amp = cfg.amp and device.startswith("cuda")
     bar = tqdm(range(step0, cfg.steps), initial=step0, total=cfg.steps, desc="train %s" % variant,

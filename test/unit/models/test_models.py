@@ -250,6 +250,27 @@ def test_sampler_targets_are_the_stored_labels(tiny_data, dynamic):
         np.testing.assert_allclose(target, want, atol=1e-7)
 
 
+def test_sampler_near_dynamic_share(tiny_data):
+    from npfield_ros1.dataset import PotentialDataset
+    from npfield_ros1.models.data import BatchSampler
+
+    ds = PotentialDataset(tiny_data[0])
+    uniform = BatchSampler(ds, "train", True, 0).sample(60, 40)
+    near = BatchSampler(ds, "train", True, 0, near_dynamic=0.5).sample(60, 40)
+    # dist is the query's distance to the obstacle at each step: the redrawn share lies
+    # within near_radius (1.25 m) of some step's position; "absent" frames have dist = inf
+    share = [(b["dist"].min(-1).values < 1.25).float().mean().item() for b in (uniform, near)]
+    assert share[1] >= share[0] + 0.3, share
+    # with a share of 1 every cell is redrawn near the track
+    s = BatchSampler(ds, "train", True, 0, near_dynamic=1.0)
+    cells = s._near_track(int(s.ids[0]), 1, np.zeros(8, dtype=np.int64))
+    track = np.asarray(ds.get("obstacles", int(s.ids[0]))[1])[1:, :2]
+    d = np.sqrt(((s.xy[cells][:, None] - track[None]) ** 2).sum(-1)).min(1)
+    assert (d < 1.25).all() or track.size == 0
+    with pytest.raises(ModelError):
+        BatchSampler(ds, "train", True, 0, near_dynamic=1.5)
+
+
 def test_evaluate_and_figure(trained, tiny_data, tmp_path):
     data = tiny_data[0]
     res = [evaluate(trained[v], data, queries=20, threads=1) for v in VARIANTS]
@@ -275,6 +296,8 @@ def test_train_config_validation(tmp_path):
     p = _write(tmp_path / "t.yaml", {"common": {"steps": 0}})
     with pytest.raises(Exception, match="steps"):
         load_train_config(p, "gpt")
+    with pytest.raises(Exception, match="near_dynamic"):
+        load_train_config(_write(tmp_path / "n.yaml", {"gpt": {"near_dynamic": -0.1}}), "gpt")
     assert TrainConfig().lambda_map == 1.0
     with pytest.raises(ModelError, match="unknown model variant"):
         build_model("transformer")
