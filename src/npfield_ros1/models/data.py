@@ -76,7 +76,7 @@ class BatchSampler:
     def _near_track(self, i, d, cells):
         """Redraw a ``near_dynamic`` share of ``cells`` among cells within ``near_radius`` of
         the obstacle's positions k = 1..H: only there does the potential change over the
-        horizon, and uniform cells put about one query in eight there."""
+        horizon, and uniform cells put about one sample (query, step) in nine within 1 m."""
         track = np.asarray(self.ds.get("obstacles", i)[d])[1:, :2]  # (H, 2) m, window frame
         d2 = ((self.xy[:, None, :] - track[None]) ** 2).sum(-1).min(1)  # (C,) m^2
         near = np.flatnonzero(d2 < self.near_radius ** 2)
