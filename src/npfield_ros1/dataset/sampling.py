@@ -78,19 +78,41 @@ def obstacle_poses(start, heading_offset: float, cfg: DatasetConfig) -> np.ndarr
 
 def obstacle_cells(pose, cfg: DatasetConfig, shape) -> Tuple[np.ndarray, np.ndarray]:
     """Row and column indices of the grid cells whose centre is in the obstacle at ``pose``."""
+    _, rr, cc = obstacle_cells_batch([pose], cfg, shape)
+    return rr, cc
+
+
+def obstacle_cells_batch(poses, cfg: DatasetConfig, shape) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`obstacle_cells` for K poses at once (an obstacle over the horizon): indices
+    (pose k, row, col) of every covered cell, row-major within each pose.
+
+    One point-in-polygon call over the cells of the union of the poses' bounding boxes,
+    each pose's result limited to its own box, so the cells are exactly the per-pose ones
+    (the inference API renders H frames per re-plan: 0.1 ms instead of 0.5).
+    """
+    p = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
     ob, res = cfg.obstacle, cfg.resolution
     rect = rectangle_polygon(ob.length, ob.width)
     reach = 0.5 * math.hypot(ob.length, ob.width)
     h, w = shape
-    c0, c1 = max(0, int(math.floor((pose[0] - reach) / res))), min(w, int(math.ceil((pose[0] + reach) / res)) + 1)
-    r0, r1 = max(0, int(math.floor((pose[1] - reach) / res))), min(h, int(math.ceil((pose[1] + reach) / res)) + 1)
-    if c0 >= c1 or r0 >= r1:
-        return np.zeros(0, int), np.zeros(0, int)
-    rr, cc = np.meshgrid(np.arange(r0, r1), np.arange(c0, c1), indexing="ij")
-    dx, dy = (cc + 0.5) * res - pose[0], (rr + 0.5) * res - pose[1]
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    inside = points_in_polygon(np.stack([c * dx + s * dy, -s * dx + c * dy], axis=-1), rect)
-    return rr[inside], cc[inside]
+    box = np.array([[max(0, int(math.floor((x - reach) / res))), min(w, int(math.ceil((x + reach) / res)) + 1),
+                     max(0, int(math.floor((y - reach) / res))), min(h, int(math.ceil((y + reach) / res)) + 1)]
+                    for x, y, _ in p], dtype=int).reshape(-1, 4)  # (K, 4): c0, c1, r0, r1 per pose
+    live = (box[:, 0] < box[:, 1]) & (box[:, 2] < box[:, 3])
+    if not live.any():
+        return np.zeros(0, int), np.zeros(0, int), np.zeros(0, int)
+    c0, c1 = box[live, 0].min(), box[live, 1].max()
+    r0, r1 = box[live, 2].min(), box[live, 3].max()
+    rr, cc = np.meshgrid(np.arange(r0, r1), np.arange(c0, c1), indexing="ij")  # (R, C)
+    px, py = p[:, 0, None, None], p[:, 1, None, None]  # (K, 1, 1)
+    dx, dy = (cc + 0.5) * res - px, (rr + 0.5) * res - py  # (K, R, C)
+    c = np.array([math.cos(t) for t in p[:, 2]])[:, None, None]  # math.cos as in the per-pose code
+    s = np.array([math.sin(t) for t in p[:, 2]])[:, None, None]
+    inside = points_in_polygon(np.stack([c * dx + s * dy, -s * dx + c * dy], axis=-1), rect)  # (K, R, C)
+    inside &= (cc >= box[:, 0, None, None]) & (cc < box[:, 1, None, None])
+    inside &= (rr >= box[:, 2, None, None]) & (rr < box[:, 3, None, None])
+    kk, i, j = np.nonzero(inside)
+    return kk, i + r0, j + c0
 
 
 def _room_kernels(cfg: DatasetConfig, polygon) -> np.ndarray:

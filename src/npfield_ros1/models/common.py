@@ -109,7 +109,9 @@ class MapEncoder(nn.Module):
         sdf = distance_channel(grid) if self.sdf_input else None
         if sdf is not None:
             x = torch.cat([x, sdf], dim=1)
-        f = self.cnn(x)  # (B, C, s, s)
+        # oneDNN's convolutions run 1.3x faster on channels-last input (2.9 -> 2.1 ms for ten
+        # frames, measured); the values are the same up to float rounding.
+        f = self.cnn(x.contiguous(memory_format=torch.channels_last))  # (B, C, s, s)
         b, c, s, _ = f.shape
         t = f.flatten(2).transpose(1, 2) + self.pos  # (B, s*s, C)
         h = self.ln1(t)
@@ -199,25 +201,37 @@ def sample_local(fmap: torch.Tensor, xy: torch.Tensor, window_m: float) -> torch
     return out[:, :, 0].transpose(1, 2)  # (B, Q, C)
 
 
-def probe_points(poses: torch.Tensor, offsets: torch.Tensor) -> torch.Tensor:
-    """Probe positions of each pose: poses (B, Q, 3) [m, rad], offsets (K, 2) base_link [m]
-    -> (B, Q, K, 2) sub-map frame [m]. Differentiable in the heading, so the Jacobian's
-    theta column sees the footprint sweep."""
-    c, s = torch.cos(poses[..., 2:3]), torch.sin(poses[..., 2:3])  # (B, Q, 1)
-    ox, oy = offsets[:, 0], offsets[:, 1]  # (K,)
-    x = poses[..., 0:1] + c * ox - s * oy
-    y = poses[..., 1:2] + s * ox + c * oy
-    return torch.stack([x, y], dim=-1)
+def probe_matrix(offsets: torch.Tensor) -> torch.Tensor:
+    """Probe offsets (K, 2) [m, base_link] -> (4, 2K): probe k's position is
+    ``[x, y, cos th, sin th] @ M[:, 2k:2k+2]``, so all probes of all poses are one matmul
+    (and their derivatives another) instead of a dozen small ops."""
+    ox, oy = offsets[:, 0], offsets[:, 1]
+    one, zero = torch.ones_like(ox), torch.zeros_like(ox)
+    px = torch.stack([one, zero, ox, -oy])  # x_k = x + cos * ox - sin * oy
+    py = torch.stack([zero, one, oy, ox])  # y_k = y + cos * oy + sin * ox
+    return torch.stack([px, py], -1).reshape(4, -1)  # (4, 2K), columns (x_k, y_k) per probe
 
 
-def probe_features(enc, poses: torch.Tensor, offsets: torch.Tensor, window_m: float) -> torch.Tensor:
+def pose_basis(poses: torch.Tensor) -> torch.Tensor:
+    """(B, Q, 3) poses -> (B, Q, 4) [x, y, cos th, sin th], what probe positions are linear in."""
+    return torch.cat([poses[..., :2], torch.cos(poses[..., 2:3]), torch.sin(poses[..., 2:3])], -1)
+
+
+def probe_points(poses: torch.Tensor, probe_mat: torch.Tensor) -> torch.Tensor:
+    """Probe positions of each pose: poses (B, Q, 3) [m, rad], ``probe_mat`` from
+    :func:`probe_matrix` -> (B, Q, K, 2) sub-map frame [m]. Differentiable in the heading,
+    so the Jacobian's theta column sees the footprint sweep."""
+    return (pose_basis(poses) @ probe_mat).unflatten(-1, (-1, 2))
+
+
+def probe_features(enc, poses: torch.Tensor, probe_mat: torch.Tensor, window_m: float) -> torch.Tensor:
     """Map features under the footprint: (B, Q, K * (C [+ 1])) from the encoding ``enc``.
 
     Each probe samples the attended feature map (C channels, ~0.4 m cells) and, when the
     encoder has it, the full-resolution distance transform (1 channel, 0.1 m cells).
     """
     b, q, _ = poses.shape
-    pts = probe_points(poses, offsets).reshape(b, -1, 2)  # (B, Q*K, 2)
+    pts = probe_points(poses, probe_mat).reshape(b, -1, 2)  # (B, Q*K, 2)
     feats = [sample_local(enc["fmap"], pts, window_m)]  # (B, Q*K, C)
     if enc.get("sdf") is not None:
         feats.append(sample_local(enc["sdf"], pts, window_m))  # (B, Q*K, 1)
@@ -231,9 +245,13 @@ def probe_features(enc, poses: torch.Tensor, offsets: torch.Tensor, window_m: fl
 # own forward AD lacks grid_sample (see the README's latency table).
 
 
-def gelu_grad(z: torch.Tensor) -> torch.Tensor:
-    """Derivative of the exact (erf) GELU that nn.GELU computes."""
-    return 0.5 * (1.0 + torch.erf(z * (1.0 / math.sqrt(2.0)))) + z * torch.exp(-0.5 * z * z) * (1.0 / math.sqrt(2.0 * math.pi))
+def gelu_and_grad(z: torch.Tensor):
+    """The exact (erf) GELU that nn.GELU computes, z Phi(z), and its derivative Phi(z) +
+    z phi(z), sharing Phi: nine small kernels where F.gelu plus a separate derivative took
+    twelve, one of them a slow erf (per-op cost dominates at inference sizes)."""
+    cdf = torch.erf(z * (1.0 / math.sqrt(2.0))).add_(1.0).mul_(0.5)  # Phi(z)
+    h = z * cdf
+    return h, cdf.addcmul_(z, torch.exp(z.square().mul_(-0.5)), value=1.0 / math.sqrt(2.0 * math.pi))
 
 
 def sample_local_grad(fmap: torch.Tensor, xy: torch.Tensor, window_m: float):
@@ -242,42 +260,47 @@ def sample_local_grad(fmap: torch.Tensor, xy: torch.Tensor, window_m: float):
     fmap (B, C, s, s); xy (B, P, 2) metres -> value, d/dx, d/dy, each (B, P, C) (per metre).
     Same bilinear rule as grid_sample(align_corners=False, padding_mode="border"): the
     derivative is zero where the border clamps the coordinate.
+
+    The derivative of a bilinear interpolant along u is the forward difference of the map
+    along u, taken at the cell's left column and interpolated linearly along v: so each
+    derivative is one more grid_sample, on the difference map at (floor(u), v). Three
+    grid_samples cost 0.4 ms where four gathers and their blends cost 0.7 ms (P = 120,
+    C = 49, measured).
     """
     b, c, sh, sw = fmap.shape
     u = xy[..., 0] * (sw / window_m) - 0.5  # (B, P) pixel coordinates
     v = xy[..., 1] * (sh / window_m) - 0.5
-    in_u = ((u > 0) & (u < sw - 1)).to(fmap.dtype)
-    in_v = ((v > 0) & (v < sh - 1)).to(fmap.dtype)
-    u, v = u.clamp(0, sw - 1), v.clamp(0, sh - 1)
-    u0, v0 = u.floor().clamp(max=sw - 2), v.floor().clamp(max=sh - 2)
-    wu, wv = (u - u0).unsqueeze(-1), (v - v0).unsqueeze(-1)  # (B, P, 1)
-    flat = fmap.flatten(2).transpose(1, 2)  # (B, s*s, C)
-    i00 = (v0 * sw + u0).long()  # (B, P)
+    in_u = ((u > 0) & (u < sw - 1)).to(fmap.dtype).unsqueeze(-1)  # (B, P, 1)
+    in_v = ((v > 0) & (v < sh - 1)).to(fmap.dtype).unsqueeze(-1)
+    u0 = u.clamp(0, sw - 1).floor().clamp(max=sw - 2)  # left column of the clamped cell
+    v0 = v.clamp(0, sh - 1).floor().clamp(max=sh - 2)
+    g = xy * (2.0 / window_m) - 1.0  # (B, P, 2) in grid_sample's [-1, 1]
+    g_u = torch.stack([(2.0 * u0 + 1.0) / (sw - 1) - 1.0, g[..., 1]], -1)  # column u0 of the (s, s-1) difference map
+    g_v = torch.stack([g[..., 0], (2.0 * v0 + 1.0) / (sh - 1) - 1.0], -1)
 
-    def at(i):
-        return torch.gather(flat, 1, i.unsqueeze(-1).expand(-1, -1, c))  # (B, P, C)
+    def at(m, grid):  # (B, C, h, w), (B, P, 2) -> (B, P, C)
+        return F.grid_sample(m, grid.unsqueeze(1), mode="bilinear", padding_mode="border",
+                             align_corners=False)[:, :, 0].transpose(1, 2)
 
-    f00, f01, f10, f11 = at(i00), at(i00 + 1), at(i00 + sw), at(i00 + sw + 1)
-    bottom, top = f00 + wu * (f01 - f00), f10 + wu * (f11 - f10)
-    val = bottom + wv * (top - bottom)
-    d_u = (f01 - f00) + wv * ((f11 - f10) - (f01 - f00))
-    d_v = top - bottom
-    return val, d_u * (in_u.unsqueeze(-1) * (sw / window_m)), d_v * (in_v.unsqueeze(-1) * (sh / window_m))
+    val = at(fmap, g)
+    d_u = at(fmap[..., 1:] - fmap[..., :-1], g_u)
+    d_v = at(fmap[:, :, 1:] - fmap[:, :, :-1], g_v)
+    return val, d_u * (in_u * (sw / window_m)), d_v * (in_v * (sh / window_m))
 
 
-def probe_features_dual(enc, poses: torch.Tensor, offsets: torch.Tensor, window_m: float):
+def probe_features_dual(enc, poses: torch.Tensor, probe_mat: torch.Tensor, window_m: float):
     """:func:`probe_features` as a dual: (B, Q, K*C'), (B, Q, 3, K*C')."""
     b, q, _ = poses.shape
-    k = offsets.shape[0]
-    pts = probe_points(poses, offsets).reshape(b, -1, 2)  # (B, Q*K, 2)
+    basis = pose_basis(poses)  # (B, Q, 4)
+    pts = (basis @ probe_mat).reshape(b, -1, 2)  # (B, Q*K, 2)
     parts = [sample_local_grad(enc["fmap"], pts, window_m)]
     if enc.get("sdf") is not None:
         parts.append(sample_local_grad(enc["sdf"], pts, window_m))
+    k = probe_mat.shape[1] // 2
     val, gx, gy = (torch.cat([p[i] for p in parts], -1).reshape(b, q, k, -1) for i in range(3))  # (B, Q, K, C')
-    c, s = torch.cos(poses[..., 2:3]), torch.sin(poses[..., 2:3])  # (B, Q, 1)
-    ox, oy = offsets[:, 0], offsets[:, 1]
-    dpx, dpy = -s * ox - c * oy, c * ox - s * oy  # d(probe)/dtheta: (B, Q, K)
-    gth = gx * dpx.unsqueeze(-1) + gy * dpy.unsqueeze(-1)
+    d_basis = torch.cat([-basis[..., 3:4], basis[..., 2:3]], -1)  # d(cos, sin)/dtheta (B, Q, 2)
+    d_pts = (d_basis @ probe_mat[2:]).unflatten(-1, (-1, 2))  # d(probe)/dtheta (B, Q, K, 2)
+    gth = gx * d_pts[..., :1] + gy * d_pts[..., 1:]
     return val.reshape(b, q, -1), torch.stack([gx, gy, gth], 2).reshape(b, q, 3, -1)
 
 
@@ -302,25 +325,21 @@ def pose_features_dual(poses: torch.Tensor, window_m: float, octaves: int):
     return pose_features(poses, window_m, octaves), torch.cat(tans, -1)
 
 
-def constant_dual(v: torch.Tensor):
-    """A pose-independent input: zero tangent. v (B, Q, F)."""
-    return v, v.new_zeros(v.shape[0], v.shape[1], 3, v.shape[2])
-
-
 def cat_duals(duals):
     return torch.cat([d[0] for d in duals], -1), torch.cat([d[1] for d in duals], -1)
 
 
-def sequential_dual(seq: nn.Module, v: torch.Tensor, t: torch.Tensor, axis: int = 2):
-    """Push a dual through a stack of nn.Linear / nn.GELU (nested Sequentials allowed);
-    ``axis`` is where the tangent's 3 directions sit in ``t``."""
-    for m in seq.children():
+def sequential_dual(seq, v: torch.Tensor, t: torch.Tensor, axis: int = 2):
+    """Push a dual through a stack of nn.Linear / nn.GELU (an nn.Sequential, nested ones
+    allowed, or a list of modules); ``axis`` is where the tangent's 3 directions sit in ``t``."""
+    for m in (seq.children() if isinstance(seq, nn.Module) else seq):
         if isinstance(m, nn.Sequential):
             v, t = sequential_dual(m, v, t, axis)
         elif isinstance(m, nn.Linear):
             v, t = m(v), t @ m.weight.T
         elif isinstance(m, nn.GELU):
-            v, t = F.gelu(v), t * gelu_grad(v).unsqueeze(axis)
+            v, d = gelu_and_grad(v)
+            t = t * d.unsqueeze(axis)
         else:
             raise TypeError("no forward-mode rule for %s" % type(m).__name__)
     return v, t
@@ -330,6 +349,67 @@ def sigmoid_dual(v: torch.Tensor, t: torch.Tensor):
     """Output layer: (B, Q, H), (B, Q, 3, H) logits -> potentials (B, Q, H), Jacobian (B, Q, H, 3)."""
     y = torch.sigmoid(v)
     return y, (t * (y * (1.0 - y)).unsqueeze(2)).transpose(2, 3)
+
+
+# -- Reverse-mode Jacobians by hand -----------------------------------------------------
+# StaticMLP has one output per query, so one reverse pass gives the whole Jacobian; written
+# out (vector-Jacobian products, "vjp") it skips autograd's graph, which at inference batch
+# sizes costs more than the arithmetic. Each vjp maps the gradient w.r.t. a function's
+# output to the gradient w.r.t. the poses, (B, Q, 3).
+
+
+def probe_features_vjp(enc, poses: torch.Tensor, probe_mat: torch.Tensor, window_m: float, grad: torch.Tensor):
+    """Reverse of :func:`probe_features`: grad (B, Q, K * C') -> (B, Q, 3) w.r.t. the poses.
+
+    Uses grid_sample's own backward kernel, so border clamping matches autograd exactly.
+    """
+    b, q, _ = poses.shape
+    basis = pose_basis(poses)  # (B, Q, 4)
+    grid = ((basis @ probe_mat) * (2.0 / window_m) - 1.0).reshape(b, 1, -1, 2)  # (B, 1, Q*K, 2)
+    maps = [enc["fmap"]] + ([enc["sdf"]] if enc.get("sdf") is not None else [])
+    g = grad.reshape(b, grid.shape[2], -1).transpose(1, 2).unsqueeze(2)  # (B, C', 1, Q*K)
+    d_grid, c0 = 0.0, 0
+    for m in maps:
+        c = m.shape[1]
+        d_grid = d_grid + torch.ops.aten.grid_sampler_2d_backward(
+            g[:, c0:c0 + c].contiguous(), m, grid, 0, 1, False, [False, True])[1]  # bilinear, border
+        c0 += c
+    d_basis = (d_grid.reshape(b, q, -1) * (2.0 / window_m)) @ probe_mat.T  # w.r.t. [x, y, cos, sin] (B, Q, 4)
+    d_th = d_basis[..., 3:4] * basis[..., 2:3] - d_basis[..., 2:3] * basis[..., 3:4]
+    return torch.cat([d_basis[..., :2], d_th], -1)
+
+
+def pose_features_vjp(poses: torch.Tensor, window_m: float, octaves: int, grad: torch.Tensor):
+    """Reverse of :func:`pose_features`: grad (B, Q, 4 + 4K) -> (B, Q, 3) w.r.t. the poses."""
+    a = 2.0 / window_m
+    th = poses[..., 2:3]
+    d_xy = grad[..., 0:2]  # w.r.t. the scaled (x, y)
+    if octaves:
+        ang, f = fourier_angles(poses[..., :2] * a - 1.0, octaves)  # (..., K, 2), (K, 1)
+        gf = grad[..., 4:].unflatten(-1, (octaves, 2, 2))  # (..., K, [sin, cos], [x, y])
+        d_xy = d_xy + ((gf[..., 0, :] * torch.cos(ang) - gf[..., 1, :] * torch.sin(ang)) * f).sum(-2)
+    d_th = grad[..., 2:3] * torch.cos(th) - grad[..., 3:4] * torch.sin(th)
+    return torch.cat([d_xy * a, d_th], -1)
+
+
+def context_split(lin: nn.Linear, ctx: torch.Tensor):
+    """A first layer on ``cat([ctx, x], -1)`` taken apart: ctx's term once per batch entry,
+    (B, 1, out) with the bias, and the weight that x meets, (F, out) (a view, no copy).
+
+    ``term + x @ w`` is the same layer without copying the pose-independent context (map,
+    footprint [, obstacle] embeddings) to every query, and forward-mode tangents then skip
+    its zero rows.
+    """
+    n = ctx.shape[-1]
+    return F.linear(ctx, lin.weight[:, :n], lin.bias).unsqueeze(1), lin.weight.T[n:]
+
+
+def flat_modules(seq: nn.Module):
+    """The leaf modules of nested Sequentials, in order."""
+    out = []
+    for m in seq.children():
+        out.extend(flat_modules(m) if isinstance(m, nn.Sequential) else [m])
+    return out
 
 
 def mlp(sizes, act=nn.GELU):
@@ -356,6 +436,7 @@ class PotentialModel(nn.Module):
         self.fp_enc = FootprintEncoder(e)
         px, py = torch.meshgrid(torch.tensor(e.probe_x), torch.tensor(e.probe_y), indexing="ij")
         self.register_buffer("probes", torch.stack([px.ravel(), py.ravel()], -1).float(), persistent=False)  # (K, 2)
+        self.register_buffer("probe_mat", probe_matrix(self.probes), persistent=False)  # (4, 2K)
 
     def forward(self, grid, fp_img, poses, obstacle=None):
         """Training pass (what DistributedDataParallel wraps): potentials and occupancy logits."""
@@ -363,17 +444,22 @@ class PotentialModel(nn.Module):
         pred = self.query(enc, poses, obstacle)
         return pred, self.aux_logits(enc)
 
-    def encode(self, grid, fp_img):
-        """grid (B, S, S) int8, fp_img (B, S, S) -> per-frame encoding: feature map, embeddings."""
+    def encode(self, grid, fp_img=None, fp_embedding=None):
+        """grid (B, S, S) int8, fp_img (B, S, S) -> per-frame encoding: feature map, embeddings.
+
+        ``fp_embedding`` (1, F) replaces ``fp_img`` when the caller already has the
+        footprint's embedding (the inference API keeps one per robot footprint).
+        """
         fmap, g, sdf = self.map_enc(grid)
-        enc = {"fmap": fmap, "g": g, "fp": self.fp_enc(fp_img)}
+        fp = self.fp_enc(fp_img) if fp_embedding is None else fp_embedding.expand(g.shape[0], -1)
+        enc = {"fmap": fmap, "g": g, "fp": fp}
         if sdf is not None:
             enc["sdf"] = sdf
         return enc
 
     def probe(self, enc, poses):
         """(B, Q, 3) poses -> (B, Q, K * (C [+ 1])) features under the footprint."""
-        return probe_features(enc, poses, self.probes, self.window)
+        return probe_features(enc, poses, self.probe_mat, self.window)
 
     def aux_logits(self, enc):
         return self.decoder(enc["g"])  # (B, S, S)

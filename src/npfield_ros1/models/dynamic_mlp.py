@@ -7,8 +7,8 @@ import torch
 import torch.nn as nn
 
 from npfield_ros1.models.common import (
-    EncoderConfig, PotentialModel, OccupancyDecoder, cat_duals, constant_dual, gelu_grad, mlp, obstacle_features,
-    pose_features, pose_features_dual, probe_features_dual, sequential_dual, sigmoid_dual,
+    EncoderConfig, PotentialModel, OccupancyDecoder, cat_duals, context_split, flat_modules, gelu_and_grad, mlp,
+    obstacle_features, pose_features, pose_features_dual, probe_features_dual, sequential_dual, sigmoid_dual,
 )
 
 
@@ -31,14 +31,22 @@ class ParallelHeads(nn.Module):
         self.w2 = nn.Parameter(torch.randn(horizon, hidden) / hidden ** 0.5)
         self.b2 = nn.Parameter(torch.zeros(horizon))
 
+    def _w1(self):
+        """First layers of all heads side by side, (n_in, H * hidden): one GEMM instead of
+        einsum's batched one (25 + 18 us for the copy against 75 us at Q = 10, measured)."""
+        n_in, hidden = self.w1.shape[1], self.w1.shape[2]
+        return self.w1.permute(1, 0, 2).reshape(n_in, -1), hidden
+
     def forward(self, x):  # (..., n_in) -> (..., H)
-        h = torch.nn.functional.gelu(torch.einsum("...i,hij->...hj", x, self.w1) + self.b1)
+        w1, hidden = self._w1()
+        h = torch.nn.functional.gelu((x @ w1).unflatten(-1, (-1, hidden)) + self.b1)  # (..., H, hidden)
         return (h * self.w2).sum(-1) + self.b2
 
     def dual(self, v, t):  # (B, Q, n_in), (B, Q, 3, n_in) -> logits (B, Q, H), (B, Q, 3, H)
-        z = torch.einsum("...i,hij->...hj", v, self.w1) + self.b1  # (B, Q, H, hidden)
-        tz = torch.einsum("...ci,hij->...chj", t, self.w1) * gelu_grad(z).unsqueeze(2)  # (B, Q, 3, H, hidden)
-        return (torch.nn.functional.gelu(z) * self.w2).sum(-1) + self.b2, (tz * self.w2).sum(-1)
+        w1, hidden = self._w1()
+        h, dh = gelu_and_grad((v @ w1).unflatten(-1, (-1, hidden)) + self.b1)  # (B, Q, H, hidden)
+        th = (t @ w1).unflatten(-1, (-1, hidden)) * dh.unsqueeze(2)  # (B, Q, 3, H, hidden)
+        return (h * self.w2).sum(-1) + self.b2, (th * self.w2).sum(-1)
 
 
 class DynamicMLP(PotentialModel):
@@ -54,26 +62,36 @@ class DynamicMLP(PotentialModel):
         self.trunk = nn.Sequential(mlp([n_in] + [cfg.hidden] * cfg.layers), nn.GELU())
         self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon)
 
-    def _context(self, enc, obstacle, q):
-        ctx = torch.cat([enc["g"], enc["fp"], obstacle_features(obstacle, self.window)], -1)
-        return ctx.unsqueeze(1).expand(ctx.shape[0], q, -1)  # (B, Q, E+F+4)
+    def _first_layer(self, enc, obstacle):
+        """The trunk's first layer split at the context (:func:`context_split`): the term of
+        the embeddings and the obstacle state (B, 1, hidden), the weight of the pose-dependent
+        inputs (F, hidden), and the trunk's remaining modules."""
+        first, *rest = flat_modules(self.trunk)
+        ctx = torch.cat([enc["g"], enc["fp"], obstacle_features(obstacle, self.window)], -1)  # (B, E+F+4)
+        return context_split(first, ctx) + (rest,)
+
+    def _pose_inputs(self, enc, poses, obstacle):
+        """(B, Q, F) inputs that depend on the pose: probes, pose features, relative position."""
+        return torch.cat([self.probe(enc, poses), pose_features(poses, self.window, self.cfg.encoder.fourier),
+                          relative_features(poses, obstacle)], -1)
 
     def query(self, enc, poses, obstacle):
         """poses (B, Q, 3), obstacle (B, 3) state at k = 0 -> (B, Q, H) potentials."""
-        x = torch.cat([self._context(enc, obstacle, poses.shape[1]), self.probe(enc, poses),
-                       pose_features(poses, self.window, self.cfg.encoder.fourier),
-                       relative_features(poses, obstacle)], -1)
-        return torch.sigmoid(self.heads(self.trunk(x)))  # (B, Q, H)
+        term, w, rest = self._first_layer(enc, obstacle)
+        h = term + self._pose_inputs(enc, poses, obstacle) @ w  # (B, Q, hidden)
+        for m in rest:
+            h = m(h)
+        return torch.sigmoid(self.heads(h))  # (B, Q, H)
 
     def query_jacobian(self, enc, poses, obstacle):
         """:meth:`query` and its exact Jacobian by forward mode: (B, Q, H), (B, Q, H, 3)."""
+        term, w, rest = self._first_layer(enc, obstacle)
         v, t = cat_duals([
-            constant_dual(self._context(enc, obstacle, poses.shape[1])),
-            probe_features_dual(enc, poses, self.probes, self.window),
+            probe_features_dual(enc, poses, self.probe_mat, self.window),
             pose_features_dual(poses, self.window, self.cfg.encoder.fourier),
             relative_features_dual(poses, obstacle),
-        ])
-        return sigmoid_dual(*self.heads.dual(*sequential_dual(self.trunk, v, t)))
+        ])  # (B, Q, F), (B, Q, 3, F)
+        return sigmoid_dual(*self.heads.dual(*sequential_dual(rest, term + v @ w, t @ w)))
 
 
 def relative_features(poses, obstacle):

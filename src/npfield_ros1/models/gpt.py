@@ -180,7 +180,7 @@ class GPT(PotentialModel):
             tan = [dv if i == axis else torch.zeros_like(dv) for i in range(3)]
             return self._coord(v), torch.stack(tan, 2)
 
-        lv, lt = probe_features_dual(enc, poses, self.probes, self.window)
+        lv, lt = probe_features_dual(enc, poses, self.probe_mat, self.window)
         m_v, m_t = lin(self.tok_local, lv, lt)
         tokens = [(m_v + self.tok_map(enc["g"])[:, None, :], m_t), const(self.tok_fp(enc["fp"])[:, None, :])]
         tokens += [const(layer(ob[..., i:i + 1])) for i, layer in enumerate(self.tok_scalar)]

@@ -43,6 +43,7 @@ class NeuralPotential:
 
         self._render_cfg = DatasetConfig(submap_size=self.size, resolution=self.res, obstacle=obstacle)
         self._fp_cache = {}  # polygon bytes -> footprint image
+        self._fp_emb_cache = {}  # footprint image bytes -> its embedding (1, F)
         for p in self.model.parameters():
             p.requires_grad_(False)
 
@@ -84,6 +85,16 @@ class NeuralPotential:
             raise ModelError("footprint image is empty")
         return (a != 0).astype(np.uint8)
 
+    def _fp_embedding(self, fp: np.ndarray) -> torch.Tensor:
+        """The footprint encoder's output for one image, (1, F): the robot's footprint is the
+        same every re-plan, so it is encoded once (0.3 ms per StaticMLP encode saved)."""
+        key = fp.tobytes()
+        if key not in self._fp_emb_cache:
+            with torch.no_grad():
+                emb = self.model.fp_enc(torch.from_numpy(fp)[None].to(self.device))
+            self._fp_emb_cache = {key: emb}
+        return self._fp_emb_cache[key]
+
     def _obstacles(self, obstacles) -> np.ndarray:
         if obstacles is None:
             return np.zeros((0, 4))
@@ -100,15 +111,17 @@ class NeuralPotential:
         order = np.argsort(np.hypot(a[:, 0] - centre, a[:, 1] - centre))  # M nearest to the robot (window centre)
         return a[order[: self.max_obstacles]]
 
-    def _render(self, submap, obstacles, k: int) -> np.ndarray:
-        from npfield_ros1.dataset.sampling import obstacle_cells
+    def _render(self, submap, obstacles, steps) -> np.ndarray:
+        """(len(steps), S, S) frames: the sub-map with every obstacle drawn where constant
+        velocity puts it at each step k (as the dataset draws its frames)."""
+        from npfield_ros1.dataset.sampling import obstacle_cells_batch
 
-        cfg = self._render_cfg
-        out = submap.copy()
-        t = k * self.obstacle.dt
+        out = np.repeat(submap[None], len(steps), axis=0)
+        t = np.asarray(steps, dtype=np.float64) * self.obstacle.dt  # (K,) s
         for x, y, th, v in obstacles:
-            rr, cc = obstacle_cells((x + v * t * math.cos(th), y + v * t * math.sin(th), th), cfg, out.shape)
-            out[rr, cc] = 100
+            poses = np.column_stack([x + v * t * math.cos(th), y + v * t * math.sin(th), np.full(len(t), th)])
+            kk, rr, cc = obstacle_cells_batch(poses, self._render_cfg, submap.shape)
+            out[kk, rr, cc] = 100
         return out
 
     # -- API ----------------------------------------------------------------------------
@@ -116,17 +129,17 @@ class NeuralPotential:
         """Once per re-plan. submap (S, S) static occupancy; footprint: (S, S) image or (K, 2)
         polygon [m, base_link]; obstacles (M, 3|4) in the sub-map frame at the current time."""
         grid = self._submap(submap)
-        fp = self._footprint(footprint)
+        fp_emb = self._fp_embedding(self._footprint(footprint))  # (1, F)
         obs = self._obstacles(obstacles)
         dev = self.device
         with torch.no_grad():
             if self.model.dynamic:
-                frame = self._render(grid, obs, 0)
-                enc = self.model.encode(torch.from_numpy(frame)[None].to(dev), torch.from_numpy(fp)[None].to(dev))
+                frame = self._render(grid, obs, [0])  # (1, S, S)
+                enc = self.model.encode(torch.from_numpy(frame).to(dev), fp_embedding=fp_emb)
                 states = obs[:, :3] if len(obs) else np.asarray([NO_OBSTACLE])
                 states_t = torch.as_tensor(states, dtype=torch.float32, device=dev)  # (M', 3)
             else:
-                frames = np.stack([self._render(grid, obs, k) for k in range(1, self.horizon + 1)])  # (H, S, S)
+                frames = self._render(grid, obs, range(1, self.horizon + 1))  # (H, S, S)
                 # Frames without an obstacle in view are all the static map: encode each
                 # distinct frame once (one encode instead of H when no walker is near).
                 slot, first, inverse = {}, [], []
@@ -136,8 +149,7 @@ class NeuralPotential:
                         first.append(k)
                     inverse.append(j)
                 uniq = frames[first]  # (U, S, S)
-                fps = np.broadcast_to(fp, uniq.shape).copy()
-                enc_u = self.model.encode(torch.from_numpy(uniq).to(dev), torch.from_numpy(fps).to(dev))
+                enc_u = self.model.encode(torch.from_numpy(uniq).to(dev), fp_embedding=fp_emb)
                 idx = torch.as_tensor(inverse, device=dev)
                 enc = {k: v[idx] for k, v in enc_u.items()}  # back to one entry per step: (H, ...)
                 states_t = None

@@ -7,9 +7,11 @@ The horizon takes H frames (encoded as one batch) and H evaluations.
 from dataclasses import dataclass, field
 
 import torch
+import torch.nn.functional as F
 
 from npfield_ros1.models.common import (
-    EncoderConfig, PotentialModel, OccupancyDecoder, mlp, pose_features,
+    EncoderConfig, PotentialModel, OccupancyDecoder, context_split, gelu_and_grad, mlp, pose_features, pose_features_vjp,
+    probe_features_vjp,
 )
 
 
@@ -32,25 +34,47 @@ class StaticMLP(PotentialModel):
         n_in = e.map_embed + e.fp_embed + e.probe_width() + 4 + 4 * e.fourier
         self.head = mlp([n_in] + [cfg.hidden] * cfg.layers + [1])
 
-    def _context(self, enc, q):
-        ctx = torch.cat([enc["g"], enc["fp"]], -1)
-        return ctx.unsqueeze(1).expand(ctx.shape[0], q, -1)  # (B, Q, E+F)
+    def _logits(self, enc, poses, with_grad: bool = False):
+        """Head pass on (B, Q, 3) poses: pre-activations of every layer (the last is the
+        logit, (B, Q, 1)), the GELUs' derivatives (``with_grad``, else empty) and the
+        pose-dependent inputs' split (probe width).
+
+        The first layer meets the frame's embeddings once per frame (:func:`context_split`).
+        """
+        first, *rest = self.head[::2]  # the Linear layers; a GELU sits between each pair
+        term, w = context_split(first, torch.cat([enc["g"], enc["fp"]], -1))  # (B, 1, hidden), (F, hidden)
+        probe = self.probe(enc, poses)  # (B, Q, K*C')
+        x = torch.cat([probe, pose_features(poses, self.window, self.cfg.encoder.fourier)], -1)  # (B, Q, F)
+        zs, d_act = [term + x @ w], []  # (B, Q, hidden)
+        for lin in rest:
+            if with_grad:
+                h, d = gelu_and_grad(zs[-1])
+                d_act.append(d)
+            else:
+                h = F.gelu(zs[-1])
+            zs.append(F.linear(h, lin.weight, lin.bias))
+        return zs, d_act, probe.shape[-1]
 
     def query(self, enc, poses, obstacle=None):
         """poses (B, Q, 3) [m, m, rad] on each frame's encoding -> (B, Q, 1) potentials."""
-        x = torch.cat([self._context(enc, poses.shape[1]), self.probe(enc, poses),
-                       pose_features(poses, self.window, self.cfg.encoder.fourier)], -1)
-        return torch.sigmoid(self.head(x))  # (B, Q, 1)
+        return torch.sigmoid(self._logits(enc, poses)[0][-1])  # (B, Q, 1)
 
     def query_jacobian(self, enc, poses, obstacle=None):
         """:meth:`query` and its exact Jacobian: (B, Q, 1), (B, Q, 1, 3).
 
         One output per query, so a single reverse pass gives every row of the Jacobian
-        (each output depends on its own pose only): 1.8x faster than the forward mode the
-        other variants use (three tangents), measured.
+        (each output depends on its own pose only), written out by hand: 0.9 ms against
+        1.8 ms for autograd's reverse pass and 2.2 ms for the other variants' forward mode
+        (N = 10 x H, measured).
         """
-        with torch.enable_grad():
-            p = poses.detach().clone().requires_grad_(True)
-            y = self.query(enc, p)  # (B, Q, 1)
-            (g,) = torch.autograd.grad(y.sum(), p)  # (B, Q, 3)
-        return y.detach(), g.unsqueeze(2)
+        zs, d_act, n_probe = self._logits(enc, poses, with_grad=True)
+        y = torch.sigmoid(zs[-1])  # (B, Q, 1)
+        lins = self.head[::2]
+        g = y * (1.0 - y)  # d y / d logit
+        for lin, d in zip(reversed(lins[1:]), reversed(d_act)):
+            g = (g @ lin.weight) * d  # w.r.t. the pre-activation below
+        n_ctx = enc["g"].shape[-1] + enc["fp"].shape[-1]
+        g = g @ lins[0].weight[:, n_ctx:]  # w.r.t. the pose-dependent inputs x (B, Q, F)
+        jac = (probe_features_vjp(enc, poses, self.probe_mat, self.window, g[..., :n_probe])
+               + pose_features_vjp(poses, self.window, self.cfg.encoder.fourier, g[..., n_probe:]))
+        return y, jac.unsqueeze(2)

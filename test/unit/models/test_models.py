@@ -136,8 +136,8 @@ def test_multiple_obstacles_sum_over_nearest(trained):
     assert both.states.shape[0] == 2
     m = npf.model
     with torch.no_grad():
-        frame = npf._render(grid.copy(), npf._obstacles([a, b]), 0)
-        enc = m.encode(torch.from_numpy(frame)[None], torch.from_numpy(npf._footprint(FOLDED))[None])
+        frame = npf._render(grid.copy(), npf._obstacles([a, b]), [0])  # (1, S, S)
+        enc = m.encode(torch.from_numpy(frame), torch.from_numpy(npf._footprint(FOLDED))[None])
         p = torch.tensor(poses, dtype=torch.float32)[None]
         want = sum(m.query(enc, p, torch.tensor([s], dtype=torch.float32))[0] for s in (b, a))
     np.testing.assert_allclose(both.potential(poses, jacobian=False), want.numpy(), atol=1e-6)
@@ -153,7 +153,7 @@ def test_static_frames_encoded_once_each(trained):
     ctx = npf.encode(grid, FOLDED, [[4.2, 2.5, 0.0, 0.5]])
     m = npf.model
     with torch.no_grad():
-        frames = np.stack([npf._render(grid, npf._obstacles([[4.2, 2.5, 0.0, 0.5]]), k) for k in range(1, 11)])
+        frames = np.concatenate([npf._render(grid, npf._obstacles([[4.2, 2.5, 0.0, 0.5]]), [k]) for k in range(1, 11)])
         assert len(np.unique(frames.reshape(10, -1), axis=0)) < 10
         fps = np.broadcast_to(npf._footprint(FOLDED), frames.shape).copy()
         enc = m.encode(torch.from_numpy(frames), torch.from_numpy(fps))
