@@ -257,26 +257,23 @@ def gelu_and_grad(z: torch.Tensor):
 def sample_local_grad(fmap: torch.Tensor, xy: torch.Tensor, window_m: float):
     """What :func:`sample_local` returns, with its spatial derivatives.
 
-    fmap (B, C, s, s); xy (B, P, 2) metres -> value, d/dx, d/dy, each (B, P, C) (per metre).
-    Same bilinear rule as grid_sample(align_corners=False, padding_mode="border"): the
-    derivative is zero where the border clamps the coordinate.
+    fmap (B, C, s, s) (square); xy (B, P, 2) metres -> value, d/dx, d/dy, each (B, P, C)
+    (per metre). Same bilinear rule as grid_sample(align_corners=False,
+    padding_mode="border"): the derivative is zero where the border clamps the coordinate.
 
     The derivative of a bilinear interpolant along u is the forward difference of the map
     along u, taken at the cell's left column and interpolated linearly along v: so each
     derivative is one more grid_sample, on the difference map at (floor(u), v). Three
     grid_samples cost 0.4 ms where four gathers and their blends cost 0.7 ms (P = 120,
-    C = 49, measured).
+    C = 49, measured); u and v share every coordinate op.
     """
-    b, c, sh, sw = fmap.shape
-    u = xy[..., 0] * (sw / window_m) - 0.5  # (B, P) pixel coordinates
-    v = xy[..., 1] * (sh / window_m) - 0.5
-    in_u = ((u > 0) & (u < sw - 1)).to(fmap.dtype).unsqueeze(-1)  # (B, P, 1)
-    in_v = ((v > 0) & (v < sh - 1)).to(fmap.dtype).unsqueeze(-1)
-    u0 = u.clamp(0, sw - 1).floor().clamp(max=sw - 2)  # left column of the clamped cell
-    v0 = v.clamp(0, sh - 1).floor().clamp(max=sh - 2)
+    n = fmap.shape[-1]
+    uv = xy * (n / window_m) - 0.5  # (B, P, 2) pixel coordinates
+    inside = ((uv > 0) & (uv < n - 1)).to(fmap.dtype) * (n / window_m)  # d(pixel)/dm, 0 where clamped
+    cell = uv.clamp(0, n - 1).floor().clamp(max=n - 2) * (2.0 / (n - 1)) + (1.0 / (n - 1) - 1.0)  # left column/row
     g = xy * (2.0 / window_m) - 1.0  # (B, P, 2) in grid_sample's [-1, 1]
-    g_u = torch.stack([(2.0 * u0 + 1.0) / (sw - 1) - 1.0, g[..., 1]], -1)  # column u0 of the (s, s-1) difference map
-    g_v = torch.stack([g[..., 0], (2.0 * v0 + 1.0) / (sh - 1) - 1.0], -1)
+    g_u = torch.cat([cell[..., :1], g[..., 1:]], -1)  # column floor(u) of the (s, s-1) difference map
+    g_v = torch.cat([g[..., :1], cell[..., 1:]], -1)
 
     def at(m, grid):  # (B, C, h, w), (B, P, 2) -> (B, P, C)
         return F.grid_sample(m, grid.unsqueeze(1), mode="bilinear", padding_mode="border",
@@ -285,7 +282,7 @@ def sample_local_grad(fmap: torch.Tensor, xy: torch.Tensor, window_m: float):
     val = at(fmap, g)
     d_u = at(fmap[..., 1:] - fmap[..., :-1], g_u)
     d_v = at(fmap[:, :, 1:] - fmap[:, :, :-1], g_v)
-    return val, d_u * (in_u * (sw / window_m)), d_v * (in_v * (sh / window_m))
+    return val, d_u * inside[..., :1], d_v * inside[..., 1:]
 
 
 def probe_features_dual(enc, poses: torch.Tensor, probe_mat: torch.Tensor, window_m: float):
@@ -305,24 +302,27 @@ def probe_features_dual(enc, poses: torch.Tensor, probe_mat: torch.Tensor, windo
 
 
 def pose_features_dual(poses: torch.Tensor, window_m: float, octaves: int):
-    """:func:`pose_features` as a dual: its value, and tangents in the same feature order."""
+    """:func:`pose_features` as a dual: its value, and tangents (B, Q, 3, 4 + 4K) in the
+    same feature order. Each feature depends on one coordinate, so the tangent is that
+    feature's derivative placed in its coordinate's row."""
     a = 2.0 / window_m
     xy = poses[..., :2] * a - 1.0  # (B, Q, 2)
     th = poses[..., 2:3]
     s, c = torch.sin(th), torch.cos(th)
-    ex, ey = xy.new_tensor([a, 0.0]), xy.new_tensor([0.0, a])
-    zero2, zero1 = torch.zeros_like(xy), torch.zeros_like(th)
-
-    def xy_tangent(deriv):  # an elementwise function of the scaled (x, y) with derivative ``deriv``
-        return torch.stack([deriv * ex, deriv * ey, zero2], 2)
-
-    tans = [xy_tangent(torch.ones_like(xy)), torch.stack([zero1, zero1, c], 2), torch.stack([zero1, zero1, -s], 2)]
-    if octaves:  # the Fourier block, in pose_features' order
+    eye = xy.new_tensor([[1.0, 0.0], [0.0, 1.0]])  # rows: d/dx, d/dy
+    zero = torch.zeros_like(th)
+    rows = [torch.cat([(eye * a).expand(*xy.shape[:-1], 2, 2), zero.new_zeros(*xy.shape[:-1], 2, 2)], -1),
+            torch.cat([zero, zero, c, -s], -1).unsqueeze(-2)]  # (B, Q, 2, 4), (B, Q, 1, 4)
+    feats = [xy, s, c]
+    tan = torch.cat(rows, -2)  # (B, Q, 3, 4)
+    if octaves:  # order per octave k: sin(x), sin(y), cos(x), cos(y)
         ang, f = fourier_angles(xy, octaves)  # (..., K, 2), (K, 1)
-        deriv = torch.stack([torch.cos(ang) * f, -torch.sin(ang) * f], -2)  # (..., K, 2 [sin, cos], 2 [x, y])
-        tans.append(torch.stack([(deriv * ex).flatten(-3), (deriv * ey).flatten(-3),
-                                 torch.zeros_like(deriv).flatten(-3)], 2))
-    return pose_features(poses, window_m, octaves), torch.cat(tans, -1)
+        sa, ca = torch.sin(ang), torch.cos(ang)
+        feats.append(torch.stack([sa, ca], -2).flatten(-3))  # (..., 4K)
+        d = torch.stack([ca, -sa], -2) * (f * a).unsqueeze(-1)  # (..., K, 2 [sin, cos], 2 [x, y]) own coordinate
+        t_f = (d.unsqueeze(-4) * eye.view(2, 1, 1, 2)).flatten(-3)  # (..., 2 [d/dx, d/dy], 4K)
+        tan = torch.cat([tan, torch.cat([t_f, torch.zeros_like(t_f[..., :1, :])], -2)], -1)
+    return torch.cat(feats, -1), tan
 
 
 def cat_duals(duals):
