@@ -212,8 +212,9 @@ class PotentialContext:
                     return m.query(self.enc, p[:, None, :])[:, 0, 0].double().cpu().numpy()
                 y, g = m.query_jacobian(self.enc, p[:, None, :])  # frame k with pose k: (H, 1, 1), (H, 1, 1, 3)
             return y[:, 0, 0].double().cpu().numpy(), g[:, 0, 0].double().cpu().numpy()
-        # One output per pose (the diagonal): one reverse pass beats the forward mode here
-        # (1.5 vs 1.9 ms DynamicMLP, 4.4 vs 7.0 ms GPT, measured).
+        # One output per pose (the diagonal): one reverse pass beats the GPT's forward mode
+        # (5.4-6.9 vs 8.1-9.4 ms, measured); for the DynamicMLP the two measure the same
+        # (~1.7 ms) since its forward mode got faster, so both take this path.
         p = p.clone().requires_grad_(jacobian)
         with torch.set_grad_enabled(jacobian):
             vals = torch.diagonal(self._all_steps(p))  # (H,)
