@@ -308,21 +308,17 @@ def pose_features_dual(poses: torch.Tensor, window_m: float, octaves: int):
     a = 2.0 / window_m
     xy = poses[..., :2] * a - 1.0  # (B, Q, 2)
     th = poses[..., 2:3]
-    s, c = torch.sin(th), torch.cos(th)
     eye = xy.new_tensor([[1.0, 0.0], [0.0, 1.0]])  # rows: d/dx, d/dy
     zero = torch.zeros_like(th)
     rows = [torch.cat([(eye * a).expand(*xy.shape[:-1], 2, 2), zero.new_zeros(*xy.shape[:-1], 2, 2)], -1),
-            torch.cat([zero, zero, c, -s], -1).unsqueeze(-2)]  # (B, Q, 2, 4), (B, Q, 1, 4)
-    feats = [xy, s, c]
+            torch.cat([zero, zero, torch.cos(th), -torch.sin(th)], -1).unsqueeze(-2)]  # (B, Q, 2, 4), (B, Q, 1, 4)
     tan = torch.cat(rows, -2)  # (B, Q, 3, 4)
     if octaves:  # order per octave k: sin(x), sin(y), cos(x), cos(y)
         ang, f = fourier_angles(xy, octaves)  # (..., K, 2), (K, 1)
-        sa, ca = torch.sin(ang), torch.cos(ang)
-        feats.append(torch.stack([sa, ca], -2).flatten(-3))  # (..., 4K)
-        d = torch.stack([ca, -sa], -2) * (f * a).unsqueeze(-1)  # (..., K, 2 [sin, cos], 2 [x, y]) own coordinate
+        d = torch.stack([torch.cos(ang), -torch.sin(ang)], -2) * (f * a).unsqueeze(-1)  # (..., K, 2 [sin, cos], 2 [x, y])
         t_f = (d.unsqueeze(-4) * eye.view(2, 1, 1, 2)).flatten(-3)  # (..., 2 [d/dx, d/dy], 4K)
         tan = torch.cat([tan, torch.cat([t_f, torch.zeros_like(t_f[..., :1, :])], -2)], -1)
-    return torch.cat(feats, -1), tan
+    return pose_features(poses, window_m, octaves), tan
 
 
 def cat_duals(duals):

@@ -61,13 +61,17 @@ class DynamicMLP(PotentialModel):
         n_in = e.map_embed + e.fp_embed + e.probe_width() + 4 + 4 * e.fourier + 4 + 3
         self.trunk = nn.Sequential(mlp([n_in] + [cfg.hidden] * cfg.layers), nn.GELU())
         self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon)
+        # The trunk's leaf modules, flattened once (every query splits off the first); a
+        # tuple, so they are not registered twice (the state_dict keeps its keys).
+        mods = flat_modules(self.trunk)
+        self._trunk_split = (mods[0], mods[1:])
 
     def _first_layer(self, enc, obstacle):
         """The trunk's first layer split at the context (:func:`context_split`): the term of
         the embeddings and the obstacle state (B, 1, hidden), the weight of the pose-dependent
         inputs (F, hidden), and the trunk's remaining modules."""
-        first, *rest = flat_modules(self.trunk)
         ctx = torch.cat([enc["g"], enc["fp"], obstacle_features(obstacle, self.window)], -1)  # (B, E+F+4)
+        first, rest = self._trunk_split
         return context_split(first, ctx) + (rest,)
 
     def _pose_inputs(self, enc, poses, obstacle):

@@ -36,8 +36,9 @@ class StaticMLP(PotentialModel):
 
     def _logits(self, enc, poses, with_grad: bool = False):
         """Head pass on (B, Q, 3) poses: pre-activations of every layer (the last is the
-        logit, (B, Q, 1)), the GELUs' derivatives (``with_grad``, else empty) and the
-        pose-dependent inputs' split (probe width).
+        logit, (B, Q, 1)), the GELUs' derivatives (``with_grad``, else empty), the
+        pose-dependent inputs' split (probe width) and the first layer's weight on them
+        (F, hidden).
 
         The first layer meets the frame's embeddings once per frame (:func:`context_split`).
         """
@@ -53,7 +54,7 @@ class StaticMLP(PotentialModel):
             else:
                 h = F.gelu(zs[-1])
             zs.append(F.linear(h, lin.weight, lin.bias))
-        return zs, d_act, probe.shape[-1]
+        return zs, d_act, probe.shape[-1], w
 
     def query(self, enc, poses, obstacle=None):
         """poses (B, Q, 3) [m, m, rad] on each frame's encoding -> (B, Q, 1) potentials."""
@@ -63,18 +64,17 @@ class StaticMLP(PotentialModel):
         """:meth:`query` and its exact Jacobian: (B, Q, 1), (B, Q, 1, 3).
 
         One output per query, so a single reverse pass gives every row of the Jacobian
-        (each output depends on its own pose only), written out by hand: 0.9 ms against
-        1.8 ms for autograd's reverse pass and 2.2 ms for the other variants' forward mode
-        (N = 10 x H, measured).
+        (each output depends on its own pose only), written out by hand instead of
+        autograd's graph: with the other inference changes, potential + Jacobian for
+        N = 10 x H went 1.72-2.14 -> 1.45-1.58 ms (old and new code alternated, measured).
         """
-        zs, d_act, n_probe = self._logits(enc, poses, with_grad=True)
+        zs, d_act, n_probe, w = self._logits(enc, poses, with_grad=True)
         y = torch.sigmoid(zs[-1])  # (B, Q, 1)
         lins = self.head[::2]
         g = y * (1.0 - y)  # d y / d logit
         for lin, d in zip(reversed(lins[1:]), reversed(d_act)):
             g = (g @ lin.weight) * d  # w.r.t. the pre-activation below
-        n_ctx = enc["g"].shape[-1] + enc["fp"].shape[-1]
-        g = g @ lins[0].weight[:, n_ctx:]  # w.r.t. the pose-dependent inputs x (B, Q, F)
+        g = g @ w.T  # w.r.t. the pose-dependent inputs x (B, Q, F)
         jac = (probe_features_vjp(enc, poses, self.probe_mat, self.window, g[..., :n_probe])
                + pose_features_vjp(poses, self.window, self.cfg.encoder.fourier, g[..., n_probe:]))
         return y, jac.unsqueeze(2)
