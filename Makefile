@@ -16,12 +16,12 @@ APT_PACKAGES := python3-venv python3-rospy python3-rostest python3-rosbag python
   libvisualization-msgs-dev python3-diagnostic-msgs libdiagnostic-msgs-dev python3-diagnostic-updater \
   python3-map-msgs ros-map-msgs libmap-msgs-dev python3-std-srvs ros-std-srvs libstd-srvs-dev \
   python3-actionlib python3-actionlib-msgs python3-move-base-msgs python3-dynamic-reconfigure \
-  libdynamic-reconfigure-config-init-mutex-dev liboctomap-dev cmake g++ make
+  libdynamic-reconfigure-config-init-mutex-dev liboctomap-dev pybind11-dev python3-dev cmake g++ make
 # Run everything with the venv first on PATH so that nodes' `#!/usr/bin/env python3` is the venv's.
 RUN := source $(WS)/devel/setup.bash && export PATH=$(VENV)/bin:$$PATH ROS_HOME=$(ROOT)/.ws/ros_home &&
 DEMO_DIR := $(ROOT)/out/demo_dataset
 
-.PHONY: setup apt venv ws demo demo-offline test test-unit test-ros bench bench-scenarios train train-mlps clean
+.PHONY: setup apt venv ws demo demo-offline test test-unit test-install test-ros bench bench-scenarios train train-mlps finetune-speed clean
 
 setup: apt venv ws
 
@@ -40,7 +40,7 @@ $(VENV)/.stamp: requirements.txt setup.py
 
 venv: $(VENV)/.stamp
 
-$(WS)/.built: CMakeLists.txt package.xml setup.py $(wildcard msg/*.msg) $(VENV)/.stamp
+$(WS)/.built: CMakeLists.txt package.xml setup.py $(wildcard msg/*.msg) $(wildcard src/native/*.cpp) $(VENV)/.stamp
 	mkdir -p $(WS)/src
 	@# The package is a folder of links to the checkout's entries, not one link to the
 	@# checkout: the workspace lives inside the checkout, and a link to it would loop
@@ -66,10 +66,15 @@ demo-offline: setup
 	$(RUN) npfield demo --planner npfield_ros1/NPFieldDynamicMLP --scenario corridor_crossing --out $(ROOT)/out/demo_episode.png
 	@echo "demo: dataset picture out/demo_dataset.png, closed-loop episode out/demo_episode.png"
 
-test: setup test-unit test-ros
+test: setup test-unit test-install test-ros
 
 test-unit:
 	$(RUN) python -m pytest -q test/unit
+
+# catkin_make install into a temporary prefix, then the installed package alone: weights,
+# config and messages found there, sim_stack.launch started from it (about 40 s).
+test-install:
+	VENV=$(VENV) bash test/install/check_install.sh
 
 test-ros:
 	@pass=0; fail=0; for t in test/rostest/*.test; do \
@@ -84,6 +89,7 @@ bench: setup
 	$(RUN) python benchmarks/bench_models.py
 	$(RUN) python benchmarks/bench_closed_loop.py
 	$(RUN) python benchmarks/bench_costmap.py
+	$(RUN) python benchmarks/bench_octomap.py
 
 # The scenario benchmark's report sets (benchmarks/scenarios, seed 0) with every planner,
 # tracker perception and compute time counted: about 1 h per 100 scenes on 2 cores.
@@ -93,8 +99,10 @@ bench-scenarios: setup
 	for s in $(SETS); do $(RUN) npfield bench closed-loop --set benchmarks/scenarios/$$s.json \
 	  --out benchmarks/results/closed_loop/$$s $(BENCH_ARGS) || exit 1; done
 
-# Retrain the shipped weights (CPU, about 1.7 h on 2 cores; see config/train.yaml): dataset, the
-# GPT on one core while the two MLPs train one after the other on the other, metrics.
+# The from-scratch recipe of config/train.yaml (CPU, about 1.7 h on 2 cores): dataset, the GPT
+# on one core while the two MLPs train one after the other on the other, metrics. It does not
+# reproduce the shipped weights: the shipped GPT was resumed four times after it, and the shipped
+# DynamicMLP and GPT then got the speed stage (finetune-speed); config/train.yaml has the chain.
 train: setup
 	$(RUN) npfield dataset generate --out $(ROOT)/data/npfield --overwrite --quiet
 	$(MAKE) -j2 train-gpt train-mlps
@@ -107,6 +115,20 @@ train-mlps:
 train-%:
 	$(RUN) npfield train --variant $* --data $(ROOT)/data/npfield --out $(ROOT)/models/work_$*.pt --quiet
 	cp $(ROOT)/models/work_$*.pt $(ROOT)/models/$*.pt
+	$(RUN) python -c "from npfield_ros1.models.train import strip_train_state as s; s('$(ROOT)/models/$*.pt')"
+
+# The speed stage of config/train.yaml: DynamicMLP and GPT side by side, one core each, grown from
+# the weights in INIT (a folder with dynamic_mlp.pt and gpt.pt from before the speed input) on
+# data/npfield (config/dataset.yaml, speeds sampled); the results replace models/, then metrics.
+INIT ?= $(ROOT)/models
+finetune-speed: setup
+	$(MAKE) -j2 finetune-speed-dynamic_mlp finetune-speed-gpt
+	$(RUN) python benchmarks/bench_models.py
+
+finetune-speed-%:
+	$(RUN) nice -n 5 npfield train --variant $* --stage speed --init $(INIT)/$*.pt --data $(ROOT)/data/npfield \
+	  --out $(ROOT)/models/work_$*_speed.pt --quiet
+	cp $(ROOT)/models/work_$*_speed.pt $(ROOT)/models/$*.pt
 	$(RUN) python -c "from npfield_ros1.models.train import strip_train_state as s; s('$(ROOT)/models/$*.pt')"
 
 clean:

@@ -3,6 +3,9 @@
 # this package's). Units: m, s, Hz.
 footprint: [[-0.5, -0.33], [-0.5, 0.33], [0.5, 0.33], [0.5, -0.33]]
 footprint_padding: 0.01
+# The footprint's height band [z_min, z_max] (m; footprints.yaml's husky_folded, a unit test
+# keeps them equal): an OctoMap static map (static/octomap_file) is projected over it.
+footprint_height_band: [0.10, 0.60]
 
 robot_base_frame: base_link
 update_frequency: 4.0
@@ -22,6 +25,10 @@ static:
     # costmap_2d's default threshold (100) would leave its walls free. 65 is map_server's
     # occupied_thresh (and the tracker's); RTAB-Map's ternary 100 is lethal either way.
     lethal_cost_threshold: 65
+    # An OctoMap (.bt / .ot) instead of the map topic: its voxels in footprint_height_band
+    # projected at the costmap's resolution (costmaps.launch octomap_file:=PATH sets it).
+    octomap_file: ""
+    octomap_frame: map
 
 obstacles_laser:
     observation_sources: laser rtabmap_local

@@ -29,8 +29,25 @@ static_mlp:
   steps: 4000
 dynamic_mlp:
   steps: 10000
+  stages:
+    speed:                  # the speed input, fine-tuned from the pre-speed weights (see the end)
+      init: ""              # required: --init PRE_SPEED.pt (make finetune-speed INIT=DIR)
+      steps: 2800
+      lr: 0.0005
+      warmup: 50
+      lambda_map: 0.0       # the encoders are frozen: nothing for the occupancy decoder to shape
+      freeze: [map_enc, fp_enc, decoder]
+      near_dynamic: 0.25    # the speed matters only near the walker's track
 gpt:
   steps: 10000              # a GPT step costs ~2x an MLP step on the CPU
   queries_per_frame: 32     # 21 tokens per query: keep a step at about 1000 queries on a CPU
   lr: 0.001
   near_dynamic: 0.5         # 32 uniform queries put ~1 in 9 samples near the walker, where the horizon matters
+  stages:
+    speed:
+      init: ""
+      steps: 1600          # a GPT step costs ~2x a DynamicMLP step: both take about an hour side by side
+      lr: 0.0003
+      warmup: 50
+      lambda_map: 0.0
+      freeze: [map_enc, fp_enc, decoder]

@@ -9,6 +9,9 @@
   <arg name="no_static_map" default="false"/>
   <arg name="footprint" default="folded"/>  <!-- folded | outstretched (the arm forward) -->
   <arg name="tf_prefix" default=""/>  <!-- the robot's frames: <tf_prefix>base_link, <tf_prefix>odom -->
+  <!-- octomap_file:=PATH (.bt / .ot): the static layers read that OctoMap, projected over the active
+       footprint's height band (footprint_height_band), instead of the SLAM map topic -->
+  <arg name="octomap_file" default=""/>
   <group ns="$(arg namespace)">
     <node pkg="npfield_ros1" type="costmap" name="global_costmap" output="screen">
       <rosparam command="load" file="$(find npfield_ros1)/config/costmap_common.yaml"/>
@@ -17,6 +20,7 @@
       <rosparam command="load" file="$(find npfield_ros1)/config/footprint_outstretched.yaml" if="$(eval footprint == 'outstretched')"/>
       <param name="static/map_topic" value="rtabmap/grid_map" if="$(eval map_source == 'rtabmap')"/>
       <param name="static/subscribe_to_updates" value="false" if="$(eval map_source == 'rtabmap')"/>
+      <param name="static/octomap_file" value="$(arg octomap_file)"/>
       <param name="robot_base_frame" value="$(arg tf_prefix)base_link"/>
       <param name="global_frame" value="$(arg tf_prefix)odom" if="$(arg no_static_map)"/>
     </node>
@@ -26,6 +30,7 @@
       <rosparam command="load" file="$(find npfield_ros1)/config/footprint_outstretched.yaml" if="$(eval footprint == 'outstretched')"/>
       <param name="static/map_topic" value="rtabmap/grid_map" if="$(eval map_source == 'rtabmap')"/>
       <param name="static/subscribe_to_updates" value="false" if="$(eval map_source == 'rtabmap')"/>
+      <param name="static/octomap_file" value="$(arg octomap_file)"/>
       <param name="robot_base_frame" value="$(arg tf_prefix)base_link"/>
       <param name="global_frame" value="$(arg tf_prefix)odom"/>
     </node>

@@ -16,9 +16,11 @@
   <arg name="local_planner" default="npfield_ros1/NPFieldGPT"/>
   <arg name="global_planner" default="npfield_ros1/ThetaStar"/>
   <arg name="footprint" default="folded"/>  <!-- folded | outstretched (the arm forward) -->
+  <arg name="octomap_file" default=""/>  <!-- an OctoMap (.bt / .ot, e.g. octomap_server's) as the static map, banded by footprint -->
   <arg name="shim" default="false"/>
-  <arg name="record" default="false"/>  <!-- true: a rosbag of the run (rosbag playback, npfield bag tools) -->
-  <arg name="bag_prefix" default="npfield"/>  <!-- relative paths land in ROS_HOME -->
+  <arg name="record" default="false"/>  <!-- true: a rosbag of the planner's inputs and outputs (launch/record.launch) -->
+  <arg name="record_dir" default="$(optenv ROS_HOME ~/.ros)/npfield_bags"/>  <!-- made if missing -->
+  <arg name="bag_prefix" default="npfield"/>  <!-- the bag: <record_dir>/<bag_prefix>_<date>.bag -->
 
   <include file="$(find npfield_ros1)/launch/move_base.launch">
     <arg name="ns" value="$(arg ns)"/>
@@ -27,6 +29,7 @@
     <arg name="base_global_planner" value="$(arg global_planner)"/>
     <arg name="footprint" value="$(arg footprint)"/>
     <arg name="tf_prefix" value="$(arg tf_prefix)"/>
+    <arg name="octomap_file" value="$(arg octomap_file)"/>
     <arg name="cmd_vel" value="npfield/cmd_vel" if="$(arg shim)"/>
   </include>
   <group ns="$(arg ns)">
@@ -42,11 +45,13 @@
         <remap from="husky_velocity_controller/cmd_vel" to="cmd_vel"/>
       </node>
     </group>
-    <!-- What the benchmark and the rosbag tools read back: sensors, SLAM, tracking, plans,
-         commands and the node's statistics (not the costmaps: they are rebuilt from these). -->
-    <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen"
-          args="-o $(arg bag_prefix) --lz4 /tf /tf_static front/scan odometry/filtered map rtabmap/grid_map rtabmap_local/grid_map
-                obstacles cmd_vel npfield/cmd_vel move_base/goal move_base/result move_base/feedback move_base/stats
-                move_base/current_goal /diagnostics"/>
+    <!-- The run for npfield replay / bag report and launch/playback.launch: what the planner
+         read and wrote (launch/record.launch has the topic list). -->
+    <include if="$(arg record)" file="$(find npfield_ros1)/launch/record.launch">
+      <arg name="ns" value="$(arg ns)"/>
+      <arg name="local_planner" value="$(arg local_planner)"/>
+      <arg name="record_dir" value="$(arg record_dir)"/>
+      <arg name="bag_prefix" value="$(arg bag_prefix)"/>
+    </include>
   </group>
 </launch>

@@ -9,6 +9,7 @@
   <arg name="config" default="$(find npfield_ros1)/config/navigation.yaml"/>
   <arg name="footprint" default="folded"/>  <!-- folded | outstretched: the costmaps', handed to the planners -->
   <arg name="tf_prefix" default=""/>  <!-- e.g. husky1/ with ns:=husky1 (frames husky1/base_link, husky1/odom; map shared) -->
+  <arg name="octomap_file" default=""/>  <!-- an OctoMap (.bt / .ot) as the costmaps' static map (costmaps.launch) -->
   <arg name="cmd_vel" default="cmd_vel"/>  <!-- where commands go (husky_npfield.launch: through the shim) -->
   <group ns="$(arg ns)">
     <node pkg="npfield_ros1" type="npfield_navigation" name="move_base" output="screen">
@@ -25,6 +26,7 @@
       <arg name="no_static_map" value="$(arg no_static_map)"/>
       <arg name="footprint" value="$(arg footprint)"/>
       <arg name="tf_prefix" value="$(arg tf_prefix)"/>
+      <arg name="octomap_file" value="$(arg octomap_file)"/>
     </include>
   </group>
 </launch>

@@ -3,7 +3,9 @@
   <arg name="map_source" default="cartographer"/>
   <arg name="footprint" default="husky_folded"/>
   <arg name="heading" default="0.0"/>
-  <node pkg="npfield_ros1" type="reference_potential" name="reference_potential" output="screen">
+  <arg name="respawn" default="false"/>  <!-- true: roslaunch restarts it after 1 s if it dies -->
+  <node pkg="npfield_ros1" type="reference_potential" name="reference_potential" output="screen"
+        respawn="$(arg respawn)" respawn_delay="1.0">
     <param name="footprint" value="$(arg footprint)"/>
     <param name="heading" value="$(arg heading)"/>
     <param name="resolution" value="0.1"/>

@@ -1,6 +1,9 @@
 """The ``npfield`` command line: ``dataset generate|export|show|verify``, ``train``,
-``evaluate``, ``figure``, ``demo`` and ``bench scenarios|closed-loop|figure``. Project
-errors end in a one-line message and exit code 2."""
+``evaluate``, ``figure``, ``demo``, ``bag report``, ``replay``, ``octomap project|info`` and
+``bench scenarios|closed-loop|figure``.
+Every project error (:class:`npfield_ros1.errors.NPFieldError`) ends in a one-line message
+on stderr and exit code 2; anything else is a bug and keeps its traceback. Commands
+import what they need when they run, so ``npfield dataset ...`` never loads torch."""
 
 import argparse
 import json
@@ -9,16 +12,13 @@ import os
 import sys
 from pathlib import Path
 
-from npfield_ros1.bag.run import BagError
 from npfield_ros1.bench.errors import BenchError
-from npfield_ros1.config import ConfigError
 from npfield_ros1.dataset.errors import DatasetError
-from npfield_ros1.geometry import GeometryError
-from npfield_ros1.maps import MapError
-from npfield_ros1.potential import PotentialError
+from npfield_ros1.errors import NPFieldError
 from npfield_ros1.resources import config_file
 
-USER_ERRORS = (BagError, BenchError, ConfigError, DatasetError, GeometryError, MapError, PotentialError)
+# DatasetError and ModelError are named as well for as long as they do not derive from NPFieldError.
+USER_ERRORS = (NPFieldError, DatasetError)
 DEFAULT_DATASET_CONFIG = config_file("dataset.yaml", strict=False)
 DEFAULT_TRAIN_CONFIG = config_file("train.yaml", strict=False)
 DEFAULT_PLANNERS_CONFIG = config_file("planners.yaml", strict=False)
@@ -80,9 +80,13 @@ def cmd_verify(args) -> int:
 def cmd_train(args) -> int:
     from npfield_ros1.models.train import load_train_config, strip_train_state, train
 
-    cfg, model_over = load_train_config(args.config, args.variant)
+    cfg, model_over = load_train_config(args.config, args.variant, args.stage)
     if args.steps:
         cfg.steps = args.steps
+    if args.threads:
+        cfg.threads = args.threads
+    if args.init:
+        cfg.init = args.init
     metrics = train(args.variant, args.data, args.out, cfg, model_over, device=args.device,
                     resume=not args.no_resume, progress=not args.quiet)
     if args.strip and int(os.environ.get("RANK", "0")) == 0:
@@ -92,13 +96,14 @@ def cmd_train(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from npfield_ros1.models.evaluate import evaluate, format_table, write_json
+    from npfield_ros1.models.evaluate import evaluate, format_speed_table, format_table, write_json
 
     res = evaluate(args.model, args.data, queries=args.queries, device=args.device, threads=args.threads)
     if args.out:
         write_json(res, args.out)
     print(json.dumps(res, indent=1))
     print(format_table([res]))
+    print(format_speed_table([res]))
     return 0
 
 
@@ -139,6 +144,64 @@ def cmd_bag_report(args) -> int:
     m = write_report(run, footprint, args.out, title=Path(args.bag).name)
     print(json.dumps(m, indent=1))
     print("wrote %s/trajectory.png, replans.gif, metrics.json" % args.out)
+    for line in run.skipped:
+        print("npfield: warning: %s: %s" % (args.bag, line), file=sys.stderr)
+    return 0
+
+
+def cmd_replay(args) -> int:
+    from npfield_ros1.bag.replay import ReplayConfig, replay
+    from npfield_ros1.bag.replay_report import replay_metrics
+
+    cfg = ReplayConfig(planner=args.planner, global_planner=args.global_planner, planners_config=args.planners_config,
+                       footprint=args.footprint, obstacles=args.obstacles, ns=args.ns, global_frame=args.global_frame,
+                       base_frame=args.base_frame, seed=args.seed)
+    r = replay(args.bag, cfg, out_bag=args.out, report_dir=args.report, progress=not args.quiet)
+    print(json.dumps(replay_metrics(r), indent=1))
+    for line in r.span_lines():
+        print("npfield: warning: %s: %s" % (args.bag, line), file=sys.stderr)
+    if args.report:
+        print("wrote %s/replay.json, replay.csv, replay.png" % args.report)
+    if r.out_bag:
+        print("wrote %s" % r.out_bag)
+    return 0 if len(r.rows) else 1
+
+
+def cmd_octomap_project(args) -> int:
+    from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS
+    from npfield_ros1.maps import MapError, save_map_server
+    from npfield_ros1.maps.octomap import HeightBand, footprint_bands, load_octomap
+
+    if args.footprint:
+        bands = footprint_bands(DEFAULT_FOOTPRINTS)
+        if args.footprint not in bands:
+            raise MapError("--footprint %s: not in %s (height bands: %s)" % (args.footprint, DEFAULT_FOOTPRINTS,
+                                                                               ", ".join(bands)))
+        band = bands[args.footprint]
+    elif args.z_min is None or args.z_max is None:
+        raise MapError("octomap project: give --z-min and --z-max, or --footprint NAME")
+    else:
+        band = HeightBand(args.z_min, args.z_max)
+    omap = load_octomap(args.file)
+    grid = omap.project(band, args.resolution, Path(args.out).stem)
+    yaml_path, pgm_path = save_map_server(grid, args.out)
+    d = grid.data
+    print("%s: band [%g, %g] m -> %d x %d cells at %g m, origin (%g, %g): %d occupied, %d free, %d unknown; wrote %s, %s"
+          % (args.file, band.z_min, band.z_max, d.shape[1], d.shape[0], grid.resolution, grid.origin[0],
+             grid.origin[1], int((d >= 50).sum()), int(((d >= 0) & (d < 50)).sum()), int((d < 0).sum()), yaml_path,
+             pgm_path))
+    return 0
+
+
+def cmd_octomap_info(args) -> int:
+    from npfield_ros1.maps.octomap import load_octomap
+
+    omap = load_octomap(args.file)
+    lo, hi = omap.bounds
+    centres, _ = omap.leaves()
+    print(json.dumps({"file": args.file, "type": omap.tree_type, "resolution": omap.resolution,
+                      "nodes": omap.num_nodes, "occupied_leaves": int(len(centres)),
+                      "min": [round(float(v), 6) for v in lo], "max": [round(float(v), 6) for v in hi]}, indent=1))
     return 0
 
 
@@ -217,6 +280,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="checkpoint file (resumed from if it exists)")
     t.add_argument("--config", default=str(DEFAULT_TRAIN_CONFIG))
     t.add_argument("--steps", type=int, help="override the number of steps")
+    t.add_argument("--stage", help="a stage of the variant's recipe (e.g. speed: fine-tuning the shipped weights)")
+    t.add_argument("--threads", type=int, help="override the CPU threads")
+    t.add_argument("--init", help="checkpoint to start from (fine-tuning); overrides the recipe's init")
     t.add_argument("--device", default="cpu", help="cpu or cuda")
     t.add_argument("--no-resume", action="store_true", help="start afresh even if the checkpoint exists")
     t.add_argument("--strip", action="store_true", help="drop the optimizer state at the end (for shipping)")
@@ -255,6 +321,36 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--out", default="out/bag_report")
     br.add_argument("--footprint", default="husky_folded", help="a name in config/footprints.yaml")
     br.set_defaults(func=cmd_bag_report)
+
+    rp = sub.add_parser("replay", help="re-run a local planner on a recorded run's inputs, without a ROS master")
+    rp.add_argument("bag", help="a bag recorded with record:=true (launch/record.launch) or by make demo")
+    rp.add_argument("--planner", required=True, help="local planner plugin, e.g. npfield_ros1/NPFieldDynamicMLP")
+    rp.add_argument("--out", help="a copy of the bag with replay/local_plan and replay/cmd_vel added")
+    rp.add_argument("--report", help="directory for replay.json, replay.csv and replay.png")
+    rp.add_argument("--obstacles", default="recorded", choices=["recorded", "tracker", "none"],
+                    help="tracked obstacles as recorded, re-estimated by the tracker from the scans, or none")
+    rp.add_argument("--global-planner", default="npfield_ros1/ThetaStar", help="plans when the bag holds no global plan")
+    rp.add_argument("--planners-config", default="", help="planners YAML (default: the package's)")
+    rp.add_argument("--footprint", default="husky_folded", help="a name in config/footprints.yaml")
+    rp.add_argument("--ns", default="", help="robot namespace in the bag (default: found from its topics)")
+    rp.add_argument("--global-frame", default="map")
+    rp.add_argument("--base-frame", default="base_link", help="with a tf_prefix: husky1/base_link")
+    rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.set_defaults(func=cmd_replay)
+
+    om = sub.add_parser("octomap", help="OctoMap 3-D maps (.bt, .ot)").add_subparsers(dest="action", required=True)
+    op = om.add_parser("project", help="a height band of an OctoMap as a map_server map (YAML + PGM)")
+    op.add_argument("file", help="OctoMap file (.bt binary or .ot full)")
+    op.add_argument("--z-min", type=float, help="band bottom [m, map frame]")
+    op.add_argument("--z-max", type=float, help="band top [m]")
+    op.add_argument("--footprint", help="the band of a footprint in config/footprints.yaml (husky_folded, husky_arm)")
+    op.add_argument("--resolution", type=float, default=0.1, help="m per cell")
+    op.add_argument("--out", required=True, help="map_server YAML (the PGM is written beside it)")
+    op.set_defaults(func=cmd_octomap_project)
+    oi = om.add_parser("info", help="type, resolution, bounds and leaf counts of an OctoMap")
+    oi.add_argument("file")
+    oi.set_defaults(func=cmd_octomap_info)
 
     from npfield_ros1.bench import DEFAULT_PLANNERS
 
@@ -314,7 +410,8 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except USER_ERRORS + _model_errors() as exc:
-        print("npfield: error: %s" % exc, file=sys.stderr)
+        # One line whatever the message holds (a YAML parser's error spans several).
+        print("npfield: error: %s" % " ".join(str(exc).split()), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("npfield: interrupted", file=sys.stderr)

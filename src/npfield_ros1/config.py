@@ -13,10 +13,12 @@ from typing import Any, Mapping, Type, TypeVar, Union
 
 import yaml
 
+from npfield_ros1.errors import NPFieldError
+
 T = TypeVar("T")
 
 
-class ConfigError(ValueError):
+class ConfigError(NPFieldError, ValueError):
     """A configuration file or mapping that does not match its dataclass."""
 
 

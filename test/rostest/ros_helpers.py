@@ -33,6 +33,21 @@ class Latest:
                     return None
                 self.cond.wait(min(left, 0.2))
 
+    def wait_after(self, t, pred=lambda m: True, timeout=10.0):
+        """The newest message that arrived after wall time ``t`` and satisfies ``pred``."""
+        end = time.time() + timeout
+        with self.cond:
+            while not rospy.is_shutdown():
+                for m, tm in zip(reversed(self.msgs), reversed(self.times)):
+                    if tm < t:
+                        break
+                    if pred(m):
+                        return m
+                left = end - time.time()
+                if left <= 0:
+                    return None
+                self.cond.wait(min(left, 0.2))
+
     def rate(self, seconds):
         """Messages per second over the last ``seconds`` (after waiting that long)."""
         t0 = time.time()

@@ -85,6 +85,10 @@ class TestBadInput(unittest.TestCase):
         short = _scan()
         short.ranges = short.ranges[:100]
         self._expect_rejected(lambda: self.scan.publish(short), "scan with too few ranges")
+        # Once a transform was found (the start-up grace for the first scans is over), a scan
+        # in a frame without one is counted.
+        self.scan.publish(_scan())
+        time.sleep(0.5)
         self._expect_rejected(lambda: self.scan.publish(_scan(frame="nowhere")), "scan in an unknown frame")
 
     def test_3_nan_beams_skipped_and_tracking_continues(self):
@@ -150,12 +154,16 @@ class TestBadInput(unittest.TestCase):
             return ok
 
         self.map.publish(self.good_map)
-        for k in range(10):
-            s = _scan(box_at=(3.0 + 0.03 * k, 0.0))
+        # Scans until an OK is seen (1 Hz diagnostics; under load a fixed burst can fall
+        # between two updates and the OK window close before one comes).
+        ok, end, k, t0 = None, time.time() + 6.0, 0, rospy.get_time()
+        while ok is None and time.time() < end:
+            s = _scan(box_at=(3.0 + 0.03 * (k % 10), 0.0))
             s.header.stamp = rospy.Time.now()
             self.scan.publish(s)
+            k += 1
             time.sleep(0.1)
-        ok = diag.wait(tracker_status(DiagnosticStatus.OK), 3.0)
+            ok = diag.wait(tracker_status(DiagnosticStatus.OK, after=t0), 0.0) if k >= 10 else None
         self.assertIsNotNone(ok, "no OK while scans arrive")
         m = diag.wait(tracker_status(DiagnosticStatus.ERROR, after=ok.header.stamp.to_sec()), 4.0)  # no scans now
         self.assertIsNotNone(m, "no ERROR after the scans stopped")

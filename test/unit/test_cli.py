@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import pytest
 import yaml
 
 from helpers import ARM, FOLDED, REPO
@@ -72,8 +73,14 @@ def test_bad_inputs_fail_cleanly(tmp_path):
 def test_package_recipe_loads():
     from npfield_ros1.dataset import DatasetConfig
 
+    raw = yaml.safe_load((REPO / "config" / "dataset.yaml").read_text())
     cfg = DatasetConfig.from_yaml(REPO / "config" / "dataset.yaml")
-    assert cfg.num_submaps == 1000 and cfg.num_variants == 31 and cfg.footprints == ["husky_folded", "husky_arm"]
+    # Every top-level value of the file reaches the config (not only the defaults it repeats).
+    for key, value in raw.items():
+        if not isinstance(value, (dict, list)) or key == "footprints":
+            assert getattr(cfg, key) == value, key
+    assert [s.kind for s in cfg.sources] == [s["kind"] for s in raw["sources"]]
+    assert cfg.num_variants == 1 + raw["obstacle"]["headings"] * raw["obstacle"]["horizon"]
     assert cfg.resolve(cfg.footprints_file).is_file()
 
 
@@ -89,3 +96,61 @@ def test_bench_commands_fail_cleanly(tmp_path):
     r = npfield("bench", "closed-loop", "--set", str(tmp_path / "s.json"), "--planners", "npfield_ros1/DWA",
                 "--out", str(tmp_path / "res"))
     assert r.returncode == 2 and "unknown planners npfield_ros1/DWA" in r.stderr
+
+
+def _one_line_error(r, *fragments):
+    """Exit 2, a single ``npfield: error:`` line naming what was wrong, nothing on stdout."""
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("npfield: error: "), r.stderr
+    assert all(f in lines[0] for f in fragments), lines[0]
+    assert r.stdout == ""
+
+
+def test_demo_with_unknown_planner_or_scenario_is_one_line_and_exit_2(tmp_path):
+    r = npfield("demo", "--planner", "npfield_ros1/DWA", "--out", str(tmp_path / "d.png"))
+    _one_line_error(r, "unknown planner 'npfield_ros1/DWA'", "npfield_ros1/NPFieldGPT")
+    r = npfield("demo", "--planner", "npfield_ros1/ThetaStar", "--scenario", "maze", "--out", str(tmp_path / "d.png"))
+    _one_line_error(r, "unknown scenario 'maze'", "corridor_crossing")
+    assert not list(tmp_path.iterdir())
+
+
+def _project_errors():
+    """Every error class the package raises on purpose: each subpackage's (its errors.py),
+    the config and resource errors."""
+    import importlib
+
+    from npfield_ros1.config import ConfigError
+    from npfield_ros1.resources import ResourceError
+
+    out = [ConfigError, ResourceError]
+    for path in sorted((REPO / "src" / "npfield_ros1").glob("*/errors.py")):
+        mod = importlib.import_module("npfield_ros1.%s.errors" % path.parent.name)
+        out += [v for v in vars(mod).values()
+                if isinstance(v, type) and issubclass(v, Exception) and v.__module__ == mod.__name__]
+    return out
+
+
+def test_every_project_error_becomes_one_line_and_exit_2(monkeypatch, capsys):
+    from npfield_ros1 import cli
+
+    errors = _project_errors()
+    assert len(errors) >= 17  # 14 subpackages' errors, the demo's, config and resources
+    for cls in errors:
+        def fail(args, cls=cls):
+            raise cls("x.yaml: line 3:\n  bad value")  # a multi-line message (as YAML errors are)
+
+        monkeypatch.setattr(cli, "cmd_verify", fail)
+        assert cli.main(["dataset", "verify", "--data", "d"]) == 2, cls
+        err = capsys.readouterr().err
+        assert err == "npfield: error: x.yaml: line 3: bad value\n", (cls, err)
+
+
+def test_a_bug_keeps_its_traceback(monkeypatch):
+    from npfield_ros1 import cli
+
+    def bug(args):
+        raise ZeroDivisionError("a bug, not an input")
+
+    monkeypatch.setattr(cli, "cmd_verify", bug)
+    with pytest.raises(ZeroDivisionError):
+        cli.main(["dataset", "verify", "--data", "d"])

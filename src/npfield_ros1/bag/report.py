@@ -19,6 +19,8 @@ def metrics(run) -> dict:
     """Result, time to goal, distance driven, minimum clearance, re-plan and end-to-end
     latency, fallback share (what the stats and ground truth in the bag hold)."""
     out = {"result": None, "result_text": "", "collision": bool(run.collision)}
+    if getattr(run, "skipped", None):
+        out["skipped"] = list(run.skipped)  # a damaged bag: what could not be read
     if run.results:
         t_res, status, text = run.results[-1]
         out["result"], out["result_text"] = GOAL_STATES.get(status, str(status)), text

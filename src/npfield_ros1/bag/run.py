@@ -14,11 +14,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from npfield_ros1.bag.errors import BagError
 from npfield_ros1.resources import share_dir
-
-
-class BagError(RuntimeError):
-    """An unreadable bag or message (names the file and the topic)."""
 
 
 @lru_cache(maxsize=1)
@@ -63,6 +60,7 @@ class RunRecord:
     potential: Optional[GridRecord] = None  # the newest predicted potential (0..100)
     results: List[tuple] = field(default_factory=list)  # (t, status, text) of move_base/result
     topics: Dict[str, int] = field(default_factory=dict)  # message count per topic read
+    skipped: List[str] = field(default_factory=list)  # the parts of a damaged bag that could not be read
 
 
 def _grid(m) -> GridRecord:
@@ -121,18 +119,22 @@ def _handlers(rec: RunRecord, rows: Dict[str, list]):
 
 
 def read_run(path) -> RunRecord:
-    """The run in bag ``path``; raises BagError for a file that is not a readable bag."""
-    from rosbags.rosbag1 import Reader
+    """The run in bag ``path``; raises BagError for a file that is not a readable bag. A
+    bag without a usable index or with damaged chunks reads as far as it can
+    (:mod:`.stream`); ``skipped`` says what was lost."""
+    from npfield_ros1.bag.stream import BagStream
 
     path = Path(path)
     rec, rows = RunRecord(), {"gt_pose": [], "odom_pose": [], "stats": [], "clearance": []}
     handlers = _handlers(rec, rows)
     store = typestore()
     try:
-        with Reader(path) as reader:
+        with BagStream(path) as reader:
             chosen = {}
             for c in reader.connections:
                 name = c.topic.strip("/")
+                if name.startswith("replay/") or "/replay/" in name:
+                    continue  # a replay's output (npfield replay --out), not the run's
                 for suffix, fn, wants_t in handlers:
                     if name == suffix or name.endswith("/" + suffix):
                         chosen[c.id] = (c, fn, wants_t)
@@ -155,6 +157,8 @@ def read_run(path) -> RunRecord:
                 else:
                     fn(msg)
                 rec.topics[conn.topic] = rec.topics.get(conn.topic, 0) + 1
+            t0 = 1e-9 * reader.start if reader.start is not None else 0.0
+            rec.skipped = [sk.describe(t0) for sk in reader.skipped]
     except BagError:
         raise
     except Exception as exc:  # ReaderError and OS errors: the file itself

@@ -3,7 +3,7 @@ one JSON file per run (so an interrupted benchmark resumes where it stopped), th
 of runs, a JSON summary and a Markdown table.
 
 Runs are ordered scene by scene with the planners side by side, so that the machine's
-speed drift (20-30 % over minutes here) hits every planner alike. Each worker gives its
+speed drift over minutes (README) hits every planner alike. Each worker gives its
 planner ``threads`` intra-op threads (default: the cores shared out among the workers);
 with two workers on two cores every planner runs next to another busy process, as on a
 robot whose computer also runs SLAM and the tracker.
@@ -46,11 +46,11 @@ class BenchConfig:
 
     def __post_init__(self):
         if self.perception not in ("tracker", "truth"):
-            raise BenchError("--perception must be tracker or truth, got %r" % self.perception)
+            raise ConfigError("--perception must be tracker or truth, got %r" % self.perception)
         if self.latency not in ("measured", "ignore"):
-            raise BenchError("--latency must be measured or ignore, got %r" % self.latency)
+            raise ConfigError("--latency must be measured or ignore, got %r" % self.latency)
         if self.jobs < 0 or self.threads < 0:
-            raise BenchError("--jobs and --threads must be >= 0")
+            raise ConfigError("--jobs and --threads must be >= 0")
 
     def resolved(self):
         cores = os.cpu_count() or 1

@@ -23,7 +23,10 @@ from npfield_ros1.costmap.layers.dynamic import DynamicObstacleLayer, DynamicObs
 from npfield_ros1.costmap.layers.inflation import InflationLayer, InflationLayerConfig
 from npfield_ros1.costmap.layers.obstacle import ObstacleLayer, ObstacleLayerConfig
 from npfield_ros1.costmap.layers.static import StaticLayer, StaticLayerConfig
+from npfield_ros1.geometry import GeometryError, validate_polygon
 from npfield_ros1.maps import GridMap, resample
+from npfield_ros1.maps.errors import MapError
+from npfield_ros1.maps.octomap import HeightBand
 
 # Layer types by name; costmap_2d's type names resolve to the same classes, and
 # "package.module:Class" (with a "Class" + "Config" dataclass beside it) loads a user layer.
@@ -55,6 +58,7 @@ class CostmapConfig:
     footprint: list = field(default_factory=list)  # [[x, y], ...] in robot_base_frame; empty: robot_radius
     robot_radius: float = 0.46  # m, used without a footprint
     footprint_padding: float = 0.01  # m added outward to the footprint
+    footprint_height_band: list = field(default_factory=list)  # [z_min, z_max] m the footprint spans; an OctoMap static map is projected over it (none: no OctoMap)
     track_unknown_space: bool = False  # the layers' default for unknown cells
     always_send_full_costmap: bool = False  # else costmap_updates carry changed boxes
     obstacle_range: Optional[float] = None  # m; read by obstacle layers without their own (searchParam)
@@ -71,6 +75,15 @@ class CostmapConfig:
             import yaml
 
             self.footprint = yaml.safe_load(self.footprint) or []
+        if isinstance(self.footprint_height_band, str):  # a rosparam string, as the footprint's
+            import yaml
+
+            self.footprint_height_band = yaml.safe_load(self.footprint_height_band) or []
+        if self.footprint_height_band:
+            try:
+                HeightBand.parse(self.footprint_height_band, "costmap.footprint_height_band")
+            except MapError as exc:
+                raise ConfigError(str(exc)) from None
 
     def plugin_list(self):
         out = []
@@ -124,9 +137,11 @@ class LayeredCostmap:
             self.cfg, sections = parse_config(mapping_or_cfg, name)
         c = self.cfg
         self.name = name
-        fp = np.asarray(c.footprint, float) if len(c.footprint) else circle_footprint(c.robot_radius)
-        if fp.ndim != 2 or fp.shape[1] != 2 or len(fp) < 3:
-            raise ConfigError("%s.footprint: need at least three [x, y] points" % name)
+        try:  # the planners' rule: a closed ring (first vertex repeated) is the same polygon
+            fp = validate_polygon(c.footprint, "%s.footprint" % name) if len(c.footprint) else circle_footprint(
+                c.robot_radius)
+        except GeometryError as exc:
+            raise ConfigError(str(exc)) from None
         self.footprint = pad_footprint(fp, c.footprint_padding)
         self.inscribed_radius, self.circumscribed_radius = footprint_radii(self.footprint)
         rows, cols = int(c.height / c.resolution), int(c.width / c.resolution)

@@ -6,29 +6,43 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import List, Optional
 
+import numpy as np
+
 from npfield_ros1.config import ConfigError, from_dict, read_yaml
+from npfield_ros1.geometry.raster import ObstacleConfig  # noqa: F401 (the recipe's obstacle section)
 from npfield_ros1.potential import PotentialConfig
 
 
 @dataclass
-class ObstacleConfig:
-    """The moving obstacle: a rectangle in straight constant-velocity motion."""
+class SpeedConfig:
+    """The walker's speed, drawn per obstacle variant (each heading of a sub-map): point
+    masses at ``values`` with probabilities ``weights``, the remaining probability uniform
+    over ``uniform`` [m/s]. The point masses make the per-speed test numbers exact speeds;
+    the uniform part teaches the speeds between them (a tracker's estimate is continuous)."""
 
-    length: float = 0.7  # m along the heading: a walking person with a bag
-    width: float = 0.5  # m across
-    speed: float = 0.3  # m/s, a slow walker near a robot
-    dt: float = 0.5  # s between horizon steps; matches the MPC stage length
-    horizon: int = 10  # H future positions k = 1..H
-    headings: int = 3  # directions per sub-map, as in the paper
+    values: List[float] = field(default_factory=lambda: [0.3])  # m/s
+    weights: List[float] = field(default_factory=lambda: [1.0])  # probability of each value
+    uniform: List[float] = field(default_factory=lambda: [0.0, 1.5])  # m/s range of the rest
 
     def __post_init__(self):
-        for n in ("length", "width", "dt"):
-            if not getattr(self, n) > 0:
-                raise ConfigError("obstacle.%s must be positive" % n)
-        if self.speed < 0 or not math.isfinite(self.speed):
-            raise ConfigError("obstacle.speed must be a finite non-negative number")
-        if self.horizon < 1 or self.headings < 1:
-            raise ConfigError("obstacle.horizon and obstacle.headings must be >= 1")
+        if len(self.values) != len(self.weights):
+            raise ConfigError("obstacle_speeds.values and weights need the same length")
+        if any(v < 0 or not math.isfinite(v) for v in self.values) or any(w < 0 for w in self.weights):
+            raise ConfigError("obstacle_speeds: values and weights must be finite and non-negative")
+        if sum(self.weights) > 1.0 + 1e-9:
+            raise ConfigError("obstacle_speeds.weights must sum to at most 1 (the rest is uniform)")
+        if len(self.uniform) != 2 or not 0 <= self.uniform[0] <= self.uniform[1] or not math.isfinite(self.uniform[1]):
+            raise ConfigError("obstacle_speeds.uniform must be [low, high] with 0 <= low <= high")
+
+    def sample(self, rng, n: int):
+        """``n`` speeds [m/s] from the distribution (one ``rng.random`` and one
+        ``rng.uniform`` call per speed, so the draw count does not depend on the outcome)."""
+        u = rng.random(n)
+        cont = rng.uniform(self.uniform[0], self.uniform[1], n)
+        edges = np.cumsum(self.weights)
+        idx = np.searchsorted(edges, u, side="right")  # == len(values): the uniform part
+        vals = np.asarray(list(self.values) + [0.0])
+        return np.where(idx < len(self.values), vals[np.minimum(idx, len(self.values))], cont)
 
 
 @dataclass
@@ -89,6 +103,8 @@ class DatasetConfig:
     footprints: List[str] = field(default_factory=lambda: ["husky_folded", "husky_arm"])
     potential: PotentialConfig = field(default_factory=PotentialConfig)
     obstacle: ObstacleConfig = field(default_factory=ObstacleConfig)
+    # Without this section every walker moves at obstacle.speed (the paper's recipe).
+    obstacle_speeds: Optional[SpeedConfig] = None
     orientations: OrientationConfig = field(default_factory=OrientationConfig)
     splits: SplitConfig = field(default_factory=SplitConfig)
     stress_submaps: int = 50  # test sub-maps that also get the direction-reversal labels

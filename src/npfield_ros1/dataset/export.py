@@ -1,8 +1,8 @@
 """Export to a flat table with the paper's fields, one row per label.
 
 Columns: submap_id, x, y, theta (query pose, sub-map frame [m, rad]), obs_x, obs_y,
-obs_theta (obstacle pose at that step; NaN for the static variant), direction (-1 for
-static), footprint (index into the manifest's footprints), step (0 static, 1..H), potential.
+obs_theta (obstacle pose at that step), obs_speed (its speed [m/s]; all four NaN for the
+static variant), direction (-1 for static), footprint (index into the manifest's footprints), step (0 static, 1..H), potential.
 """
 
 import os
@@ -14,10 +14,11 @@ import numpy as np
 from npfield_ros1.dataset.errors import DatasetError
 from npfield_ros1.dataset.store import PotentialDataset, partial_path, sweep_stale_partials
 
-COLUMNS = ("submap_id", "x", "y", "theta", "obs_x", "obs_y", "obs_theta", "direction", "footprint", "step", "potential")
+COLUMNS = ("submap_id", "x", "y", "theta", "obs_x", "obs_y", "obs_theta", "obs_speed", "direction", "footprint", "step",
+           "potential")
 ROW_DTYPE = np.dtype([
     ("submap_id", "<i4"), ("x", "<f4"), ("y", "<f4"), ("theta", "<f4"), ("obs_x", "<f4"), ("obs_y", "<f4"),
-    ("obs_theta", "<f4"), ("direction", "<i2"), ("footprint", "<i1"), ("step", "<i1"), ("potential", "<f4"),
+    ("obs_theta", "<f4"), ("obs_speed", "<f4"), ("direction", "<i2"), ("footprint", "<i1"), ("step", "<i1"), ("potential", "<f4"),
 ])
 
 
@@ -25,7 +26,7 @@ def submap_rows(ds: PotentialDataset, i: int) -> np.ndarray:
     """All labels of sub-map ``i`` as a structured array of ROW_DTYPE."""
     labels = ds.labels(i)  # (V, F, C, P)
     theta = ds.get("theta", i)  # (C, P)
-    obs = ds.get("obstacles", i)  # (D, H+1, 3)
+    obs = ds.get("obstacles", i)  # (D, H+1, 4)
     v_n, f_n, c_n, p_n = labels.shape
     hz = obs.shape[1] - 1
     xy = ds.cell_centres()
@@ -40,9 +41,9 @@ def submap_rows(ds: PotentialDataset, i: int) -> np.ndarray:
     step = np.array([0] + [v % hz + 1 for v in range(v_n - 1)])
     rows["direction"] = direction[:, None, None, None]
     rows["step"] = step[:, None, None, None]
-    pose = np.full((v_n, 3), np.nan, dtype=np.float32)
+    pose = np.full((v_n, 4), np.nan, dtype=np.float32)
     pose[1:] = obs[direction[1:], step[1:]]
-    for j, name in enumerate(("obs_x", "obs_y", "obs_theta")):
+    for j, name in enumerate(("obs_x", "obs_y", "obs_theta", "obs_speed")):
         rows[name] = pose[:, j, None, None, None]
     return rows.reshape(-1)
 
@@ -76,7 +77,7 @@ def export(data_dir, out, split: str = "test", limit: int = 0, fmt: str = "") ->
             arr.flush()
             del arr
         else:
-            fmt_row = ",".join(["%d"] + ["%.6g"] * 6 + ["%d", "%d", "%d", "%.6f"])
+            fmt_row = ",".join(["%d"] + ["%.6g"] * 7 + ["%d", "%d", "%d", "%.6f"])
             with open(tmp, "w") as f:
                 f.write(",".join(COLUMNS) + "\n")
                 for i in ids:

@@ -28,7 +28,7 @@ def _shapes(cfg: DatasetConfig, n: int):
     return {
         "submaps": ((n, s, s), np.int8),
         "frames": ((n, d, h + 1, s, s), np.int8),
-        "obstacles": ((n, d, h + 1, 3), np.float32),
+        "obstacles": ((n, d, h + 1, 4), np.float32),  # x, y, heading, speed
         "theta": ((n, s * s, p), np.float32),
         "labels": ((n, cfg.num_variants, f, s * s, p), np.uint16),
         "windows": ((n, 3), np.int32),

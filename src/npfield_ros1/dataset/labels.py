@@ -10,7 +10,8 @@ import math
 import numpy as np
 
 from npfield_ros1.dataset.config import DatasetConfig
-from npfield_ros1.dataset.sampling import SubmapPlan, heading_bins, obstacle_cells, obstacle_poses
+from npfield_ros1.dataset.sampling import SubmapPlan, heading_bins, obstacle_poses, plan_speed
+from npfield_ros1.geometry import obstacle_cells
 from npfield_ros1.potential import cell_potential, footprint_kernels, min_sdf_at_cell_centres, occupancy_mask, sdf_cells
 
 LABEL_SCALE = 65535  # labels are stored as uint16 round(J * 65535): max error 7.6e-6
@@ -33,19 +34,22 @@ def plan_kernels(plan: SubmapPlan, polygons, cfg: DatasetConfig):
 def render_frames(plan: SubmapPlan, cfg: DatasetConfig, reverse: bool = False):
     """Frames with the obstacle drawn at k = 0..H for every direction.
 
-    Returns frames (D, H+1, S, S) int8 and obstacle poses (D, H+1, 3) float32 [sub-map frame].
+    Returns frames (D, H+1, S, S) int8 and obstacle states (D, H+1, 4) float32 [sub-map
+    frame]: x, y, heading and the direction's speed [m/s].
     ``reverse`` flips every heading by pi (the direction-reversal stress set).
     """
     nd, hz = cfg.obstacle.headings, cfg.obstacle.horizon
     frames = np.empty((nd, hz + 1) + plan.grid.shape, dtype=np.int8)
-    poses = np.empty((nd, hz + 1, 3), dtype=np.float32)
+    poses = np.empty((nd, hz + 1, 4), dtype=np.float32)
     for d in range(nd):
         off = 2 * math.pi * d / nd + (math.pi if reverse else 0.0)
-        track = obstacle_poses(plan.obstacle_start, off, cfg)
-        poses[d] = track
+        speed = plan_speed(plan, d, cfg)
+        track = obstacle_poses(plan.obstacle_start, off, cfg, speed)
+        poses[d, :, :3] = track
+        poses[d, :, 3] = speed
         for k in range(hz + 1):
             f = plan.grid.copy()
-            rr, cc = obstacle_cells(track[k], cfg, f.shape)
+            rr, cc = obstacle_cells(track[k], cfg.obstacle, cfg.resolution, f.shape)
             f[rr, cc] = 100
             frames[d, k] = f
     return frames, poses
@@ -66,7 +70,7 @@ def frame_labels(grid: np.ndarray, kernels, bin_idx: np.ndarray, cfg: DatasetCon
 def label_plan(plan: SubmapPlan, kernels, cfg: DatasetConfig, reverse: bool = False):
     """Labels of the static frame (unless ``reverse``) and every dynamic frame k = 1..H.
 
-    Returns frames (D, H+1, S, S), poses (D, H+1, 3), labels (V, F, S*S, P) with
+    Returns frames (D, H+1, S, S), states (D, H+1, 4), labels (V, F, S*S, P) with
     V = 1 + D*H (static first, then direction-major, step-minor) or D*H when ``reverse``.
     """
     frames, poses = render_frames(plan, cfg, reverse)

@@ -15,7 +15,7 @@ import numpy as np
 
 from npfield_ros1.dataset.config import DatasetConfig
 from npfield_ros1.dataset.errors import DatasetError
-from npfield_ros1.geometry import points_in_polygon, rectangle_polygon
+from npfield_ros1.geometry import obstacle_cells
 from npfield_ros1.maps import GridMap, MapError, city_map, load_map, office_map
 from npfield_ros1.potential import footprint_kernels, occupancy_mask
 
@@ -35,6 +35,7 @@ class SubmapPlan:
     obstacle_start: Tuple[float, float, float]  # (x, y, heading) of direction 0 at k = 0 [sub-map frame]
     angle_offset: float  # rotation of the heading bins [rad], in [0, 2 pi / bins)
     bin_idx: np.ndarray  # (S*S, per_cell) uint8 heading bin of each query
+    speeds: Tuple[float, ...] = ()  # m/s of each direction; () = obstacle.speed for all (older recipes)
 
 
 def load_sources(cfg: DatasetConfig, rng: np.random.Generator) -> Tuple[List[GridMap], List[float], List[str]]:
@@ -67,52 +68,14 @@ def load_sources(cfg: DatasetConfig, rng: np.random.Generator) -> Tuple[List[Gri
     return maps, weights, skipped
 
 
-def obstacle_poses(start, heading_offset: float, cfg: DatasetConfig) -> np.ndarray:
-    """(H+1, 3) obstacle poses at k = 0..H for the direction ``start[2] + heading_offset``."""
+def obstacle_poses(start, heading_offset: float, cfg: DatasetConfig, speed: float = None) -> np.ndarray:
+    """(H+1, 3) obstacle poses at k = 0..H for the direction ``start[2] + heading_offset``
+    at ``speed`` [m/s] (``cfg.obstacle.speed`` when None)."""
     ob = cfg.obstacle
     th = start[2] + heading_offset
     k = np.arange(ob.horizon + 1, dtype=np.float64)
-    step = ob.speed * ob.dt * k
+    step = (ob.speed if speed is None else speed) * ob.dt * k
     return np.stack([start[0] + step * math.cos(th), start[1] + step * math.sin(th), np.full_like(k, th)], axis=1)
-
-
-def obstacle_cells(pose, cfg: DatasetConfig, shape) -> Tuple[np.ndarray, np.ndarray]:
-    """Row and column indices of the grid cells whose centre is in the obstacle at ``pose``."""
-    _, rr, cc = obstacle_cells_batch([pose], cfg, shape)
-    return rr, cc
-
-
-def obstacle_cells_batch(poses, cfg: DatasetConfig, shape) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`obstacle_cells` for K poses at once (an obstacle over the horizon): indices
-    (pose k, row, col) of every covered cell, row-major within each pose.
-
-    One point-in-polygon call over the cells of the union of the poses' bounding boxes,
-    each pose's result limited to its own box, so the cells are exactly the per-pose ones
-    (the inference API renders H frames per re-plan: 0.1 ms instead of 0.5).
-    """
-    p = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    ob, res = cfg.obstacle, cfg.resolution
-    rect = rectangle_polygon(ob.length, ob.width)
-    reach = 0.5 * math.hypot(ob.length, ob.width)
-    h, w = shape
-    box = np.array([[max(0, int(math.floor((x - reach) / res))), min(w, int(math.ceil((x + reach) / res)) + 1),
-                     max(0, int(math.floor((y - reach) / res))), min(h, int(math.ceil((y + reach) / res)) + 1)]
-                    for x, y, _ in p], dtype=int).reshape(-1, 4)  # (K, 4): c0, c1, r0, r1 per pose
-    live = (box[:, 0] < box[:, 1]) & (box[:, 2] < box[:, 3])
-    if not live.any():
-        return np.zeros(0, int), np.zeros(0, int), np.zeros(0, int)
-    c0, c1 = box[live, 0].min(), box[live, 1].max()
-    r0, r1 = box[live, 2].min(), box[live, 3].max()
-    rr, cc = np.meshgrid(np.arange(r0, r1), np.arange(c0, c1), indexing="ij")  # (R, C)
-    px, py = p[:, 0, None, None], p[:, 1, None, None]  # (K, 1, 1)
-    dx, dy = (cc + 0.5) * res - px, (rr + 0.5) * res - py  # (K, R, C)
-    c = np.array([math.cos(t) for t in p[:, 2]])[:, None, None]  # math.cos as in the per-pose code
-    s = np.array([math.sin(t) for t in p[:, 2]])[:, None, None]
-    inside = points_in_polygon(np.stack([c * dx + s * dy, -s * dx + c * dy], axis=-1), rect)  # (K, R, C)
-    inside &= (cc >= box[:, 0, None, None]) & (cc < box[:, 1, None, None])
-    inside &= (rr >= box[:, 2, None, None]) & (rr < box[:, 3, None, None])
-    kk, i, j = np.nonzero(inside)
-    return kk, i + r0, j + c0
 
 
 def _room_kernels(cfg: DatasetConfig, polygon) -> np.ndarray:
@@ -158,25 +121,40 @@ def sample_plans(cfg: DatasetConfig, polygons, rng: np.random.Generator, maps, w
             continue
         if not _has_room(occ, room):
             continue
-        start = _obstacle_start(cfg, occ, rng)
+        speeds = _draw_speeds(cfg, rng)
+        start = _obstacle_start(cfg, occ, rng, speeds)
         if start is None:
             continue
         seen.add(key)
         offset = float(rng.uniform(0.0, 2 * math.pi / bins))
         bin_idx = np.argsort(rng.random((s * s, bins)), axis=1)[:, :per_cell].astype(np.uint8)
-        plans.append(SubmapPlan(si, r, c, np.ascontiguousarray(grid, dtype=np.int8), start, offset, bin_idx))
+        plans.append(SubmapPlan(si, r, c, np.ascontiguousarray(grid, dtype=np.int8), start, offset, bin_idx, speeds))
         if progress is not None:
             progress.update(1)
     return plans
 
 
-def _obstacle_start(cfg: DatasetConfig, occ: np.ndarray, rng: np.random.Generator):
+def _draw_speeds(cfg: DatasetConfig, rng: np.random.Generator) -> Tuple[float, ...]:
+    """One speed per direction from ``cfg.obstacle_speeds``; () (every direction at
+    obstacle.speed, no draw) without that section, so older recipes keep their datasets."""
+    if cfg.obstacle_speeds is None:
+        return ()
+    return tuple(float(v) for v in cfg.obstacle_speeds.sample(rng, cfg.obstacle.headings))
+
+
+def plan_speed(plan: SubmapPlan, d: int, cfg: DatasetConfig) -> float:
+    """Speed [m/s] of direction ``d`` of ``plan``."""
+    return plan.speeds[d] if plan.speeds else cfg.obstacle.speed
+
+
+def _obstacle_start(cfg: DatasetConfig, occ: np.ndarray, rng: np.random.Generator, speeds=()):
     """A start pose whose rectangle lies in free space for every heading, or None."""
     free_r, free_c = np.nonzero(~occ)
     if len(free_r) == 0:
         return None
     nh = cfg.obstacle.headings
     side = cfg.submap_size * cfg.resolution
+    track_speeds = list(speeds) if speeds else [cfg.obstacle.speed] * nh
     fallback = None
     for _ in range(50):
         i = int(rng.integers(0, len(free_r)))
@@ -184,15 +162,18 @@ def _obstacle_start(cfg: DatasetConfig, occ: np.ndarray, rng: np.random.Generato
         th0 = float(rng.uniform(-math.pi, math.pi))
         ok = True
         for j in range(nh):
-            rr, cc = obstacle_cells((x, y, th0 + 2 * math.pi * j / nh), cfg, occ.shape)
+            rr, cc = obstacle_cells((x, y, th0 + 2 * math.pi * j / nh), cfg.obstacle, cfg.resolution, occ.shape)
             if occ[rr, cc].any():
                 ok = False
                 break
         if not ok:
             continue
-        # Prefer starts whose every track ends inside the window, so that the horizon
+        # Prefer starts whose every short track ends inside the window, so that the horizon
         # frames keep the obstacle in view; accept a leaving track only as a fallback.
-        ends = [obstacle_poses((x, y, th0), 2 * math.pi * j / nh, cfg)[-1] for j in range(nh)]
+        # Tracks longer than half the window (a fast walker) cannot all stay in view from one
+        # start, so they are not asked to: searching for it tripled the sampling time.
+        ends = [obstacle_poses((x, y, th0), 2 * math.pi * j / nh, cfg, v)[-1] for j, v in enumerate(track_speeds)
+                if v * cfg.obstacle.dt * cfg.obstacle.horizon <= side / 2]
         if all(0.0 <= e[0] <= side and 0.0 <= e[1] <= side for e in ends):
             return (float(x), float(y), th0)
         if fallback is None:

@@ -36,7 +36,7 @@ def show(data_dir, out, submap: int = 0, footprint: int = 0, direction: int = 0)
     ext = (0, s * res, 0, s * res)
     grid = ds.get("submaps", submap)
     labels = ds.labels(submap)[:, footprint].mean(axis=-1).reshape(-1, s, s)  # (V, S, S)
-    obs = ds.get("obstacles", submap)[direction]  # (H+1, 3)
+    obs = ds.get("obstacles", submap)[direction]  # (H+1, 4): x, y, heading, speed
     ob = ds.config["obstacle"]
     rect = rectangle_polygon(ob["length"], ob["width"])
     poly = np.asarray(ds.footprints[names[footprint]])
@@ -49,7 +49,7 @@ def show(data_dir, out, submap: int = 0, footprint: int = 0, direction: int = 0)
     fig, axes = plt.subplots(1, 4, figsize=(17, 4.4))
     occ_img = np.where(grid < 0, 0.5, np.where(grid >= 50, 0.0, 1.0))
     axes[0].imshow(occ_img, cmap="gray", vmin=0, vmax=1, origin="lower", extent=ext)
-    axes[0].set_title("sub-map %d, footprint %s" % (submap, names[footprint]))
+    axes[0].set_title("sub-map %d, footprint %s, walker %.2f m/s" % (submap, names[footprint], obs[0, 3]))
     panels = [(0, "static frame"), (1 + direction * hz, "step k=1"), (direction * hz + hz, "step k=%d" % hz)]
     for ax, (v, title) in zip(axes[1:], panels):
         im = ax.imshow(labels[v], cmap="inferno", vmin=0, vmax=1, origin="lower", extent=ext)
@@ -58,7 +58,7 @@ def show(data_dir, out, submap: int = 0, footprint: int = 0, direction: int = 0)
     cmap = plt.get_cmap("viridis")
     for ax in axes:
         for k in range(hz + 1):
-            ax.add_patch(Polygon(transform_points(rect, obs[k]), closed=True, fill=False, lw=1, ec=cmap(k / hz)))
+            ax.add_patch(Polygon(transform_points(rect, obs[k, :3]), closed=True, fill=False, lw=1, ec=cmap(k / hz)))
         ax.plot(obs[:, 0], obs[:, 1], "c.-", lw=0.8, ms=2)
         ax.add_patch(Polygon(transform_points(poly, robot), closed=True, fill=False, lw=1.5, ec="lime"))
         ax.set_xlim(0, s * res)

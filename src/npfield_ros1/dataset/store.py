@@ -6,7 +6,8 @@ Layout (``S`` = submap_size, ``F`` footprints, ``P`` headings per cell, ``D`` di
     manifest.json                    config, seed, counts, splits, shard list with sha256
     shard_XXX_submaps.npy   int8    (n, S, S)            static sub-map, values 0..100/-1
     shard_XXX_frames.npy    int8    (n, D, H+1, S, S)    obstacle drawn at step k (k=0: model input)
-    shard_XXX_obstacles.npy float32 (n, D, H+1, 3)       obstacle (x, y, heading) [m, rad], sub-map frame
+    shard_XXX_obstacles.npy float32 (n, D, H+1, 4)       obstacle (x, y, heading, speed) [m, rad, m/s], sub-map
+                                                         frame (older datasets: 3 columns, read as speed 0.3)
     shard_XXX_theta.npy     float32 (n, S*S, P)          query headings [rad] at cell centres
     shard_XXX_labels.npy    uint16  (n, V, F, S*S, P)    round(J * 65535)
     shard_XXX_windows.npy   int32   (n, 3)               source index, row, col of the window
@@ -132,9 +133,19 @@ class PotentialDataset:
         return j, i - int(self._starts[j])
 
     def get(self, name: str, i: int) -> np.ndarray:
-        """Raw array ``name`` (one of SHARD_ARRAYS) for sub-map ``i``."""
+        """Raw array ``name`` (one of SHARD_ARRAYS) for sub-map ``i``; obstacles always
+        come with their speed column (see :meth:`_with_speed`)."""
         j, k = self._locate(i)
-        return self._array(shard_file(j, name))[k]
+        a = self._array(shard_file(j, name))[k]
+        return self._with_speed(a) if name == "obstacles" else a
+
+    def _with_speed(self, a: np.ndarray) -> np.ndarray:
+        """(..., 3) obstacle states of a dataset written before speeds were sampled gain
+        the one speed they all had, obstacle.speed (0.3 m/s unless the recipe said)."""
+        if a.shape[-1] == 4:
+            return a
+        v = float(self.config.get("obstacle", {}).get("speed", 0.3))
+        return np.concatenate([a, np.full(a.shape[:-1] + (1,), v, dtype=a.dtype)], -1)
 
     def labels(self, i: int) -> np.ndarray:
         """(V, F, S*S, P) float32 potentials of sub-map ``i``."""
@@ -145,6 +156,8 @@ class PotentialDataset:
         if i not in self._stress_row:
             raise DatasetError("sub-map %d is not in the direction-reversal stress set" % i)
         a = self._array(stress_file(name))[self._stress_row[i]]
+        if name == "obstacles":
+            return self._with_speed(a)
         return dequantise(a) if name == "labels" and not raw else a
 
     def split(self, name: str):

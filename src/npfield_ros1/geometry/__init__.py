@@ -17,6 +17,7 @@ from npfield_ros1.geometry.polygon import (
     validate_polygon,
     validate_pose,
 )
+from npfield_ros1.geometry.raster import ObstacleConfig, obstacle_cells, obstacle_cells_batch
 
 __all__ = [
     "GeometryError",
@@ -37,4 +38,7 @@ __all__ = [
     "transform_points",
     "validate_polygon",
     "validate_pose",
+    "ObstacleConfig",
+    "obstacle_cells",
+    "obstacle_cells_batch",
 ]

@@ -10,6 +10,7 @@ from npfield_ros1.maps.gridmap import GridMap, crop_cells, resample
 from npfield_ros1.maps.generators import city_map, office_map
 from npfield_ros1.maps.importers import load_image_map, load_map_server, load_movingai, load_map
 from npfield_ros1.maps.window import LocalWindow, crop_window
+from npfield_ros1.maps.writers import save_map_server
 
 __all__ = [
     "MapError",
@@ -24,4 +25,5 @@ __all__ = [
     "load_map_server",
     "load_movingai",
     "load_map",
+    "save_map_server",
 ]

@@ -59,8 +59,9 @@ def crop_cells(gmap: GridMap, r0: int, c0: int, rows: int, cols: int, fill: int 
 MAX_CELLS = 100_000_000
 
 
-def resample(gmap: GridMap, resolution: float) -> GridMap:
-    """Resample to ``resolution`` keeping the metric extent.
+def resample(gmap: GridMap, resolution: float, max_cells: int = MAX_CELLS) -> GridMap:
+    """Resample to ``resolution`` keeping the metric extent; a result of more than
+    ``max_cells`` cells is refused (MapError naming the map).
 
     Downsampling is conservative: a target cell is occupied if any source cell under it
     is, else unknown if any is unknown, else free (OpenCV's area interpolation of the
@@ -68,15 +69,15 @@ def resample(gmap: GridMap, resolution: float) -> GridMap:
     """
     if not (math.isfinite(resolution) and resolution > 0):
         raise MapError("%s: target resolution must be positive, got %r" % (gmap.name, resolution))
-    if abs(gmap.resolution - resolution) < 1e-12:
-        return gmap
     h, w = gmap.shape
     th = max(1, int(round(h * gmap.resolution / resolution)))
     tw = max(1, int(round(w * gmap.resolution / resolution)))
-    if th * tw > MAX_CELLS:
+    if th * tw > max_cells:
         raise MapError("%s: resampling %d x %d cells at %g m to %g m gives %d x %d cells, over the limit of %d "
                        "(check the source's resolution)" % (gmap.name, h, w, gmap.resolution, resolution, th, tw,
-                                                              MAX_CELLS))
+                                                              max_cells))
+    if abs(gmap.resolution - resolution) < 1e-12:
+        return gmap
     occ = (gmap.data >= 50).astype(np.float32)
     unk = (gmap.data < 0).astype(np.float32)
     interp = cv2.INTER_AREA if resolution > gmap.resolution else cv2.INTER_NEAREST

@@ -1,7 +1,12 @@
 """Neural potential models (PyTorch): NPField-StaticMLP, NPField-DynamicMLP, NPField-GPT,
 their checkpoints, training, evaluation and the inference API used by the MPC.
 
-torch is imported here and in this subpackage only.
+Files: ``encoders`` (map and footprint CNNs, occupancy decoder), ``features`` (pose,
+obstacle and speed features, footprint probes), ``jacobians`` (the hand-written exact
+Jacobians), ``base`` (what the variants share), one file per variant, ``checkpoint``,
+``data`` and ``train`` (training batches, the loss and loop), ``evaluate``, ``inference``.
+The inference API never imports the dataset generator (the obstacle rasteriser it shares
+with it lives in :mod:`npfield_ros1.geometry.raster`).
 """
 
 from npfield_ros1.models.dynamic_mlp import DynamicMLP, DynamicMLPConfig

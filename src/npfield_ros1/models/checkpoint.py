@@ -1,5 +1,7 @@
-"""Checkpoints: weights plus the model config, the dataset manifest summary, metrics and
-(optionally) the training state for resuming. Loading validates variant and shapes."""
+"""Checkpoints: weights plus the model config, the dataset manifest summary, metrics, the
+training history (one entry per run that wrote the weights: its config, dataset and step
+range; kept when the training state is stripped) and (optionally) the training state for
+resuming. Loading validates variant and shapes."""
 
 import dataclasses
 import hashlib
@@ -61,6 +63,33 @@ def read_checkpoint(path) -> dict:
     return blob
 
 
+def legacy_config(v: str, conf: dict) -> dict:
+    """A checkpoint's model config with the switches of features added after it was written
+    set to the architecture it was trained as."""
+    enc = conf.get("encoder", {})
+    if "sdf_input" not in enc:
+        # Written before the distance channel and footprint probes existed: one probe at the
+        # pose and no distance input is exactly that architecture.
+        conf = dict(conf, encoder=dict(enc, sdf_input=False, probe_x=[0.0], probe_y=[0.0]))
+    if v in ("dynamic_mlp", "gpt") and "speed_input" not in conf:
+        conf = dict(conf, speed_input=False)  # written before speeds: every walker at 0.3 m/s
+    return conf
+
+
+def history(blob: dict) -> list:
+    """The training history of a checkpoint; for one written before histories were kept,
+    one entry rebuilt from its train_config and last validation step."""
+    if "history" in blob:
+        return list(blob["history"])
+    tc, val = blob.get("train_config"), blob.get("metrics", {}).get("validation", {})
+    if tc is None:
+        return []
+    return [{"train_config": tc, "steps": [None, val.get("step")], "variant_config": blob.get("config"),
+             "dataset_sha256": blob.get("dataset", {}).get("manifest_sha256"),
+             "note": "written before histories were kept: earlier resumes are not recorded here "
+                     "(config/train.yaml says how the shipped weights were obtained)"}]
+
+
 def load_model(path, variant: str = None, device: str = "cpu"):
     """Rebuild the model stored in ``path``; ``variant`` if given must match."""
     blob = read_checkpoint(path)
@@ -69,12 +98,7 @@ def load_model(path, variant: str = None, device: str = "cpu"):
         raise ModelError("%s: unknown variant %r in checkpoint" % (path, v))
     if variant is not None and v != variant:
         raise ModelError("%s: checkpoint is variant %r, expected %r" % (path, v, variant))
-    conf = blob["config"]
-    enc = conf.get("encoder", {})
-    if "sdf_input" not in enc:
-        # Written before the distance channel and footprint probes existed: one probe at the
-        # pose and no distance input is exactly that architecture.
-        conf = dict(conf, encoder=dict(enc, sdf_input=False, probe_x=[0.0], probe_y=[0.0]))
+    conf = legacy_config(v, blob["config"])
     try:
         cfg = from_dict(VARIANTS[v][1], conf, "%s:config" % path)
     except ConfigError as exc:

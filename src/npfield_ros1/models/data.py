@@ -2,7 +2,7 @@
 
 A batch is ``B`` frames (sub-map, direction, footprint) with ``Q`` random queries (cell,
 stored heading) each. Shapes: grid (B, S, S) int8, fp (B, S, S) uint8, poses (B, Q, 3),
-obstacle (B, 3) at k = 0, target (B, Q, H') and dist (B, Q, H') where H' = H for the
+obstacle (B, 4) at k = 0 (x, y, heading, speed), target (B, Q, H') and dist (B, Q, H') where H' = H for the
 dynamic variants (steps 1..H of one direction) and 1 for StaticMLP (one frame).
 """
 
@@ -12,7 +12,7 @@ import torch
 from npfield_ros1.dataset import PotentialDataset
 from npfield_ros1.dataset.labels import dequantise
 from npfield_ros1.geometry import Footprint, validate_polygon
-from npfield_ros1.models.common import NO_OBSTACLE
+from npfield_ros1.models.features import NO_OBSTACLE
 from npfield_ros1.models.errors import ModelError
 
 
@@ -50,7 +50,7 @@ class BatchSampler:
         else:
             labels, frames, obstacles = ds.get("labels", i), ds.get("frames", i), ds.get("obstacles", i)
             v0 = 1
-        obs_track = np.array(obstacles[d], dtype=np.float32)  # (H+1, 3), a writable copy for torch
+        obs_track = np.array(obstacles[d], dtype=np.float32)  # (H+1, 4), a writable copy for torch
         if step == "absent":  # a dynamic model's sample without a moving obstacle
             target = np.repeat(np.asarray(labels[0, f, cells, ps])[:, None], self.h, axis=1)
             dist = np.full(target.shape, np.inf, dtype=np.float32)

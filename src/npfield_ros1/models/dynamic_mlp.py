@@ -1,15 +1,27 @@
 """NPField-DynamicMLP: current frame + obstacle state + query pose -> H potentials from
-parallel heads (one small MLP per horizon step on a shared trunk)."""
+parallel heads (one small MLP per horizon step on a shared trunk).
+
+Speed input (``speed_input``): the obstacle's speed v enters as (v - v_ref) in the trunk's
+context and as speed offsets (:func:`speed_offsets`: how much farther the query is from
+where the obstacle really is than from where it would be at v_ref) in the trunk (at steps
+``SPEED_STEPS``) and in each head (at its own step). All are zero at v = v_ref whatever the
+weights, and their weights start at zero, so a model grown from a reference-speed
+checkpoint starts as exactly that model.
+"""
 
 from dataclasses import dataclass, field
 
 import torch
 import torch.nn as nn
 
-from npfield_ros1.models.common import (
-    EncoderConfig, PotentialModel, OccupancyDecoder, cat_duals, context_split, flat_modules, gelu_and_grad, mlp,
-    obstacle_features, pose_features, pose_features_dual, probe_features_dual, sequential_dual, sigmoid_dual,
+from npfield_ros1.models.base import PotentialModel, context_split, flat_modules, mlp
+from npfield_ros1.models.encoders import EncoderConfig, OccupancyDecoder
+from npfield_ros1.models.features import obstacle_features, obstacle_speed, pose_features, speed_offsets
+from npfield_ros1.models.jacobians import (
+    cat_duals, gelu_and_grad, pose_features_dual, probe_features_dual, sequential_dual, sigmoid_dual, speed_offsets_dual,
 )
+
+SPEED_STEPS = (2, 5, 10)  # horizon steps whose speed offsets the trunk sees: early, middle, last
 
 
 @dataclass
@@ -19,39 +31,52 @@ class DynamicMLPConfig:
     layers: int = 2  # trunk hidden layers
     head_hidden: int = 64  # width of each per-step head
     horizon: int = 10  # H parallel heads
+    speed_input: bool = True  # the obstacle's speed is an input (checkpoints from before: False)
+    speed_ref: float = 0.3  # m/s where the speed inputs vanish: the paper's walker, the old behaviour
+    dt: float = 0.5  # s between horizon steps (the dataset's), for the speed offsets
 
 
 class ParallelHeads(nn.Module):
-    """H independent 2-layer MLPs evaluated as one batched einsum."""
+    """H independent 2-layer MLPs evaluated as one GEMM; with ``speed`` each head also
+    reads one extra input (its step's speed offset) through zero-initialised weights."""
 
-    def __init__(self, n_in: int, hidden: int, horizon: int):
+    def __init__(self, n_in: int, hidden: int, horizon: int, speed: bool = False):
         super().__init__()
         self.w1 = nn.Parameter(torch.randn(horizon, n_in, hidden) / n_in ** 0.5)
         self.b1 = nn.Parameter(torch.zeros(horizon, hidden))
         self.w2 = nn.Parameter(torch.randn(horizon, hidden) / hidden ** 0.5)
         self.b2 = nn.Parameter(torch.zeros(horizon))
+        self.w_speed = nn.Parameter(torch.zeros(horizon, hidden)) if speed else None
 
     def _w1(self):
         """First layers of all heads side by side, (n_in, H * hidden): one GEMM instead of
-        einsum's batched one (25 + 18 us for the copy against 75 us at Q = 10, measured)."""
+        einsum's batched one."""
         n_in, hidden = self.w1.shape[1], self.w1.shape[2]
         return self.w1.permute(1, 0, 2).reshape(n_in, -1), hidden
 
-    def forward(self, x):  # (..., n_in) -> (..., H)
+    def _pre(self, x, extra):  # (..., n_in), (..., H) or None -> (..., H, hidden)
         w1, hidden = self._w1()
-        h = torch.nn.functional.gelu((x @ w1).unflatten(-1, (-1, hidden)) + self.b1)  # (..., H, hidden)
+        z = (x @ w1).unflatten(-1, (-1, hidden)) + self.b1
+        return z if extra is None else z + extra[..., None] * self.w_speed
+
+    def forward(self, x, extra=None):  # (..., n_in) [, (..., H)] -> (..., H)
+        h = torch.nn.functional.gelu(self._pre(x, extra))  # (..., H, hidden)
         return (h * self.w2).sum(-1) + self.b2
 
-    def dual(self, v, t):  # (B, Q, n_in), (B, Q, 3, n_in) -> logits (B, Q, H), (B, Q, 3, H)
+    def dual(self, v, t, extra=None):  # (B, Q, n_in), (B, Q, 3, n_in) [, dual (B, Q, H)] -> (B, Q, H), (B, Q, 3, H)
         w1, hidden = self._w1()
-        h, dh = gelu_and_grad((v @ w1).unflatten(-1, (-1, hidden)) + self.b1)  # (B, Q, H, hidden)
-        th = (t @ w1).unflatten(-1, (-1, hidden)) * dh.unsqueeze(2)  # (B, Q, 3, H, hidden)
+        h, dh = gelu_and_grad(self._pre(v, None if extra is None else extra[0]))  # (B, Q, H, hidden)
+        tz = (t @ w1).unflatten(-1, (-1, hidden))  # (B, Q, 3, H, hidden)
+        if extra is not None:
+            tz = tz + extra[1][..., None] * self.w_speed
+        th = tz * dh.unsqueeze(2)
         return (h * self.w2).sum(-1) + self.b2, (th * self.w2).sum(-1)
 
 
 class DynamicMLP(PotentialModel):
     variant = "dynamic_mlp"
     dynamic = True  # consumes the k = 0 frame and the obstacle state
+    stage_jacobian = "forward"  # how the inference API differentiates pose k at step k (README, inference)
 
     def __init__(self, cfg: DynamicMLPConfig):
         super().__init__(cfg)
@@ -60,19 +85,31 @@ class DynamicMLP(PotentialModel):
         # + obstacle (4) + robot-minus-obstacle offset in the obstacle's frame and its length (3)
         n_in = e.map_embed + e.fp_embed + e.probe_width() + 4 + 4 * e.fourier + 4 + 3
         self.trunk = nn.Sequential(mlp([n_in] + [cfg.hidden] * cfg.layers), nn.GELU())
-        self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon)
+        self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon, cfg.speed_input)
+        if cfg.speed_input:
+            # Rows: (v - v_ref), then the speed offsets at SPEED_STEPS; zero: the old model.
+            self.speed_w = nn.Parameter(torch.zeros(1 + len(SPEED_STEPS), cfg.hidden))
         # The trunk's leaf modules, flattened once (every query splits off the first); a
         # tuple, so they are not registered twice (the state_dict keeps its keys).
         mods = flat_modules(self.trunk)
         self._trunk_split = (mods[0], mods[1:])
+        self._times = [cfg.dt * (k + 1) for k in range(cfg.horizon)]
 
     def _first_layer(self, enc, obstacle):
         """The trunk's first layer split at the context (:func:`context_split`): the term of
         the embeddings and the obstacle state (B, 1, hidden), the weight of the pose-dependent
         inputs (F, hidden), and the trunk's remaining modules."""
-        ctx = torch.cat([enc["g"], enc["fp"], obstacle_features(obstacle, self.window)], -1)  # (B, E+F+4)
+        ctx = torch.cat([enc["g"], enc["fp"], obstacle_features(obstacle[:, :3], self.window)], -1)  # (B, E+F+4)
         first, rest = self._trunk_split
-        return context_split(first, ctx) + (rest,)
+        term, w = context_split(first, ctx)
+        if self.cfg.speed_input:
+            dv = obstacle_speed(obstacle, self.cfg.speed_ref) - self.cfg.speed_ref  # (B, 1)
+            term = term + (dv @ self.speed_w[:1]).unsqueeze(1)
+        return term, w, rest
+
+    def _trunk_speed(self, off):
+        """The trunk's pre-activation term of the speed offsets (B, Q, T=H) at SPEED_STEPS."""
+        return off[..., [k - 1 for k in SPEED_STEPS]] @ self.speed_w[1:]
 
     def _pose_inputs(self, enc, poses, obstacle):
         """(B, Q, F) inputs that depend on the pose: probes, pose features, relative position."""
@@ -80,12 +117,17 @@ class DynamicMLP(PotentialModel):
                           relative_features(poses, obstacle)], -1)
 
     def query(self, enc, poses, obstacle):
-        """poses (B, Q, 3), obstacle (B, 3) state at k = 0 -> (B, Q, H) potentials."""
+        """poses (B, Q, 3), obstacle (B, 3|4) state at k = 0 (x, y, heading[, speed]) ->
+        (B, Q, H) potentials."""
         term, w, rest = self._first_layer(enc, obstacle)
         h = term + self._pose_inputs(enc, poses, obstacle) @ w  # (B, Q, hidden)
+        off = None
+        if self.cfg.speed_input:
+            off = speed_offsets(poses, obstacle, self._times, self.cfg.speed_ref)[0]  # (B, Q, H)
+            h = h + self._trunk_speed(off)
         for m in rest:
             h = m(h)
-        return torch.sigmoid(self.heads(h))  # (B, Q, H)
+        return torch.sigmoid(self.heads(h, off))  # (B, Q, H)
 
     def query_jacobian(self, enc, poses, obstacle):
         """:meth:`query` and its exact Jacobian by forward mode: (B, Q, H), (B, Q, H, 3)."""
@@ -95,7 +137,12 @@ class DynamicMLP(PotentialModel):
             pose_features_dual(poses, self.window, self.cfg.encoder.fourier),
             relative_features_dual(poses, obstacle),
         ])  # (B, Q, F), (B, Q, 3, F)
-        return sigmoid_dual(*self.heads.dual(*sequential_dual(rest, term + v @ w, t @ w)))
+        v, t = term + v @ w, t @ w
+        off = None
+        if self.cfg.speed_input:
+            off = speed_offsets_dual(poses, obstacle, self._times, self.cfg.speed_ref)  # (B, Q, H), (B, Q, 3, H)
+            v, t = v + self._trunk_speed(off[0]), t + self._trunk_speed(off[1])
+        return sigmoid_dual(*self.heads.dual(*sequential_dual(rest, v, t), extra=off))
 
 
 def relative_features(poses, obstacle):

@@ -15,6 +15,8 @@ from npfield_ros1.potential import occupancy_mask, potential_field, sdf_cells
 from npfield_ros1.plotting import save_figure
 
 NEAR_M = 1.0  # "near" = within 1 m (of an occupied cell, or of the dynamic obstacle)
+SPEED_BINS = (0.0, 0.3, 0.8, 1.4)  # m/s: standing, the paper's walker, a stroll, an office walk
+SPEED_TOL = 0.05  # m/s: a frame counts for a bin within this of it (the recipe's point masses, and near draws)
 
 
 def _predict(model, sampler, i, d, f, cells, ps, device):
@@ -40,7 +42,7 @@ def evaluate_split(model, ds: PotentialDataset, split: str, queries: int = 500, 
     sampler = BatchSampler(ds, "test", model.dynamic, seed, stress=stress)
     n_cells = ds.size * ds.size
     n_p = ds.get("theta", int(sampler.ids[0])).shape[1]
-    err, near_obs, near_dyn = [], [], []
+    err, near_obs, near_dyn, speeds = [], [], [], []
     for i in sampler.ids:
         sdf = sdf_cells(occupancy_mask(ds.get("submaps", int(i))))
         d_occ_m = np.where(np.isfinite(sdf), np.maximum(sdf + 0.5, 0.0), np.inf).ravel() * ds.resolution
@@ -53,13 +55,27 @@ def evaluate_split(model, ds: PotentialDataset, split: str, queries: int = 500, 
                 err.append(pred - target)
                 near_obs.append(np.repeat((d_occ_m[cells] <= NEAR_M)[:, None], pred.shape[1], 1))
                 near_dyn.append(dist <= NEAR_M)
+                obs = ds.stress("obstacles", int(i)) if stress else ds.get("obstacles", int(i))
+                speeds.append(np.full(len(cells), float(obs[d, 0, 3])))
     e, no, nd = np.concatenate(err), np.concatenate(near_obs), np.concatenate(near_dyn)
+    sp = np.concatenate(speeds)
     ae = np.abs(e)
+    per_speed = {}
+    for b in SPEED_BINS:
+        rows = np.abs(sp - b) <= SPEED_TOL
+        if rows.any():
+            m_no, m_nd = no[rows], nd[rows]
+            per_speed["%.1f" % b] = {
+                "samples": int(ae[rows].size), "mae": float(ae[rows].mean()),
+                "mae_near_obstacles": float(ae[rows][m_no].mean()) if m_no.any() else None,
+                "mae_near_dynamic": float(ae[rows][m_nd].mean()) if m_nd.any() else None,
+            }
     return {
         "samples": int(e.size), "mae": float(ae.mean()), "rmse": float(np.sqrt((e ** 2).mean())),
         "mae_near_obstacles": float(ae[no].mean()) if no.any() else None,
         "mae_near_dynamic": float(ae[nd].mean()) if nd.any() else None,
         "mae_per_step": [float(v) for v in ae.mean(0)],
+        "per_speed": per_speed,  # m/s bin -> the same errors on the frames within SPEED_TOL of it
     }
 
 
@@ -73,6 +89,22 @@ def evaluate(model_path, data_dir, queries: int = 500, device: str = "cpu", thre
         out["stress"] = evaluate_split(model, ds, "stress", queries, device)
         out["stress_over_test_mae"] = out["stress"]["mae"] / max(out["test"]["mae"], 1e-12)
     return out
+
+
+def format_speed_table(results) -> str:
+    """Near-dynamic-obstacle MAE (and near-obstacle MAE) per speed bin, test split."""
+    bins = ["%.1f" % b for b in SPEED_BINS]
+    rows = ["| variant | " + " | ".join("%s m/s near dynamic (near obstacles)" % b for b in bins) + " |",
+            "|---|" + "---|" * len(bins)]
+    for r in results:
+        ps = r["test"].get("per_speed", {})
+        cells = []
+        for b in bins:
+            m = ps.get(b)
+            cells.append("%.4f (%.4f)" % (m["mae_near_dynamic"] or float("nan"), m["mae_near_obstacles"] or float("nan"))
+                         if m else "-")
+        rows.append("| %s | %s |" % (r["variant"], " | ".join(cells)))
+    return "\n".join(rows)
 
 
 def format_table(results) -> str:
@@ -131,7 +163,7 @@ def comparison_figure(model_paths, data_dir, out, submap: int = None, direction:
                 field = field.numpy().reshape(s, s)
             ax = axes[row, col]
             ax.imshow(field, cmap="inferno", vmin=0, vmax=1, origin="lower", extent=ext)
-            ax.add_patch(Polygon(transform_points(rect, obs[direction, k]), closed=True, fill=False, ec="cyan"))
+            ax.add_patch(Polygon(transform_points(rect, obs[direction, k, :3]), closed=True, fill=False, ec="cyan"))
             ax.plot(obs[direction, : k + 1, 0], obs[direction, : k + 1, 1], "c.-", ms=2, lw=0.8)
             ax.add_patch(Polygon(transform_points(poly, (1.0, 1.0, heading)), closed=True, fill=False, ec="lime"))
             ax.set_xlim(0, s * res)
@@ -147,4 +179,4 @@ def write_json(obj, path) -> None:
     os.replace(tmp, path)
 
 
-__all__ = ["evaluate", "evaluate_split", "format_table", "comparison_figure", "write_json"]
+__all__ = ["evaluate", "evaluate_split", "format_table", "format_speed_table", "comparison_figure", "write_json"]

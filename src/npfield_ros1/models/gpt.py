@@ -8,6 +8,12 @@ also carries the map features sampled at the footprint probes (see EncoderConfig
 the x / y tokens carry Fourier features of the coordinate, both needed for sharp fields
 at 0.1 m. ``query_jacobian`` is the same pass in forward mode (value + 3 tangents through
 LayerNorm, causal attention and the MLPs), cheaper than H reverse passes.
+
+Speed input (``speed_input``): the obstacle's speed enters the fusion token, as (v - v_ref)
+and the speed offsets of every step (:func:`speed_offsets`), through a zero-initialised
+layer added to the fusion MLP's first. Not as a twelfth context token: every later token's
+attention would then see one more key, so the reference-speed behaviour of a grown
+checkpoint would not be kept exactly, and each query would cost one more token.
 """
 
 import math
@@ -17,10 +23,10 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from npfield_ros1.models.common import (
-    EncoderConfig, PotentialModel, OccupancyDecoder, obstacle_features, probe_features_dual, sequential_dual,
-    sigmoid_dual,
-)
+from npfield_ros1.models.base import PotentialModel
+from npfield_ros1.models.encoders import EncoderConfig, OccupancyDecoder
+from npfield_ros1.models.features import obstacle_features, obstacle_speed, speed_offsets
+from npfield_ros1.models.jacobians import probe_features_dual, sequential_dual, sigmoid_dual, speed_offsets_dual
 
 N_CONTEXT = 11
 
@@ -33,6 +39,9 @@ class GPTConfig:
     n_head: int = 4  # paper: 4
     dropout: float = 0.0  # the dataset is large and noise-free
     horizon: int = 10  # H query vectors
+    speed_input: bool = True  # the obstacle's speed is an input (checkpoints from before: False)
+    speed_ref: float = 0.3  # m/s where the speed inputs vanish: the paper's walker, the old behaviour
+    dt: float = 0.5  # s between horizon steps (the dataset's), for the speed offsets
 
 
 class Block(nn.Module):
@@ -100,6 +109,7 @@ def _block_dual(blk: "Block", x, tx):
 class GPT(PotentialModel):
     variant = "gpt"
     dynamic = True
+    stage_jacobian = "reverse"  # how the inference API differentiates pose k at step k (README, inference)
 
     def __init__(self, cfg: GPTConfig):
         super().__init__(cfg)
@@ -114,6 +124,10 @@ class GPT(PotentialModel):
         # Fusion token: robot and obstacle coordinates plus deltas, with trainable gains.
         self.fusion_gain = nn.Parameter(torch.ones(12))
         self.fusion = nn.Sequential(nn.Linear(12, d), nn.GELU(), nn.Linear(d, d))
+        if cfg.speed_input:  # (v - v_ref) and H speed offsets into the fusion MLP's first layer
+            self.fusion_speed = nn.Linear(1 + cfg.horizon, d, bias=False)
+            nn.init.zeros_(self.fusion_speed.weight)
+        self._times = [cfg.dt * (k + 1) for k in range(cfg.horizon)]
         self.queries = nn.Parameter(torch.randn(cfg.horizon, d) * 0.02)
         self.pos = nn.Parameter(torch.randn(N_CONTEXT + cfg.horizon, d) * 0.02)
         self.blocks = nn.ModuleList([Block(d, cfg.n_head, cfg.dropout) for _ in range(cfg.n_layer)])
@@ -132,7 +146,7 @@ class GPT(PotentialModel):
         """poses (B, Q, 3), obstacle (B, 3) at k = 0 -> (B, Q, H) potentials."""
         b, q, _ = poses.shape
         scale = 2.0 / self.window
-        ob = obstacle_features(obstacle, self.window)[:, None, :].expand(b, q, 4)  # (B, Q, 4)
+        ob = obstacle_features(obstacle[:, :3], self.window)[:, None, :].expand(b, q, 4)  # (B, Q, 4)
         x, y = poses[..., 0:1] * scale - 1.0, poses[..., 1:2] * scale - 1.0
         s, c = torch.sin(poses[..., 2:3]), torch.cos(poses[..., 2:3])
         local = self.probe(enc, poses)  # (B, Q, K*(C+1))
@@ -143,7 +157,10 @@ class GPT(PotentialModel):
         ]
         tokens += [lin(ob[..., i:i + 1]) for i, lin in enumerate(self.tok_scalar)]  # (3)-(6)
         tokens += [self.tok_x(self._coord(x)), self.tok_y(self._coord(y)), self.tok_sin(s), self.tok_cos(c)]  # (7)-(10)
-        tokens.append(self.fusion(fusion_in))  # (11)
+        z = self.fusion[0](fusion_in)
+        if self.cfg.speed_input:
+            z = z + self.fusion_speed(self._speed_inputs(poses, obstacle)[0])
+        tokens.append(self.fusion[2](self.fusion[1](z)))  # (11)
         ctx = torch.stack(tokens, dim=2)  # (B, Q, 11, d)
         qv = self.queries[None, None].expand(b, q, -1, -1)  # (B, Q, H, d)
         h = torch.cat([ctx, qv], dim=2) + self.pos  # (B, Q, 11 + H, d)
@@ -154,12 +171,22 @@ class GPT(PotentialModel):
         self._last_ctx = h[:, N_CONTEXT - 1].reshape(b, q, -1)  # hidden at the last context token
         return torch.sigmoid(self.head(h[:, N_CONTEXT:]).reshape(b, q, -1))  # (B, Q, H)
 
+    def _speed_inputs(self, poses, obstacle, dual: bool = False):
+        """The fusion token's speed inputs (B, Q, 1 + H): (v - v_ref), then the speed offsets
+        of steps 1..H [and their tangents (B, Q, 3, 1 + H)]."""
+        b, q, _ = poses.shape
+        dv = (obstacle_speed(obstacle, self.cfg.speed_ref) - self.cfg.speed_ref)[:, None, :].expand(b, q, 1)
+        if not dual:
+            return torch.cat([dv, speed_offsets(poses, obstacle, self._times, self.cfg.speed_ref)[0]], -1), None
+        off, t_off = speed_offsets_dual(poses, obstacle, self._times, self.cfg.speed_ref)
+        return torch.cat([dv, off], -1), torch.cat([t_off.new_zeros(b, q, 3, 1), t_off], -1)
+
     def query_jacobian(self, enc, poses, obstacle):
         """:meth:`query` and its exact Jacobian by forward mode: (B, Q, H), (B, Q, H, 3)."""
         b, q, _ = poses.shape
         d, e = self.cfg.d_model, self.cfg.encoder
         scale = 2.0 / self.window
-        ob = obstacle_features(obstacle, self.window)[:, None, :].expand(b, q, 4)  # (B, Q, 4)
+        ob = obstacle_features(obstacle[:, :3], self.window)[:, None, :].expand(b, q, 4)  # (B, Q, 4)
         x, y = poses[..., 0:1] * scale - 1.0, poses[..., 1:2] * scale - 1.0
         s, c = torch.sin(poses[..., 2:3]), torch.cos(poses[..., 2:3])
         zero = torch.zeros_like(x)
@@ -192,8 +219,11 @@ class GPT(PotentialModel):
         f_x = torch.cat([sc, zero, zero, zero, z4, sc, zero, ob[..., 3:4] * sc, -ob[..., 2:3] * sc], -1)
         f_y = torch.cat([zero, sc, zero, zero, z4, zero, sc, ob[..., 2:3] * sc, ob[..., 3:4] * sc], -1)
         f_t = torch.cat([zero, zero, c, -s, z4, zero, zero, zero, zero], -1)
-        tokens.append(sequential_dual(self.fusion, fusion_in * self.fusion_gain,
-                                      torch.stack([f_x, f_y, f_t], 2) * self.fusion_gain))
+        zv, zt = lin(self.fusion[0], fusion_in * self.fusion_gain, torch.stack([f_x, f_y, f_t], 2) * self.fusion_gain)
+        if self.cfg.speed_input:
+            sv, st = self._speed_inputs(poses, obstacle, dual=True)
+            zv, zt = zv + self.fusion_speed(sv), zt + st @ self.fusion_speed.weight.T
+        tokens.append(sequential_dual(self.fusion[1:], zv, zt))
         n_q = self.cfg.horizon
         hv = torch.cat([torch.stack([tv for tv, _ in tokens], 2),
                         self.queries[None, None].expand(b, q, n_q, d)], 2) + self.pos  # (B, Q, T, d)

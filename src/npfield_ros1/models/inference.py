@@ -2,12 +2,13 @@
 
 ``NeuralPotential.load(path).encode(submap, footprint, obstacles)`` runs the encoders once
 per re-plan and returns a :class:`PotentialContext`; its ``potential(poses)`` gives the
-potentials of N poses over the horizon, (N, H), and their exact Jacobian (N, H, 3) (forward
-mode written out per model: three tangent directions instead of H reverse passes); ``stage_potential(poses)`` gives pose k at step k only, (H,) and
-(H, 3), which is what an MPC stage needs every iteration.
+potentials of N poses over the horizon, (N, H), and their exact Jacobian (N, H, 3) (each
+model's ``query_jacobian``, written out by hand); ``stage_potential(poses)`` gives pose k
+at step k only, (H,) and (H, 3), which is what an MPC stage needs every iteration.
 
 Frames: everything is in the sub-map frame (``_local``): metres from the window's
-lower-left corner, 0..S*res. Obstacles are (x, y, heading[, speed]) at the current time.
+lower-left corner, 0..S*res. Obstacles are (x, y, heading[, speed]) at the current time;
+without a speed they move at the speed of the checkpoint's training data (0.3 m/s).
 """
 
 import math
@@ -15,10 +16,9 @@ import math
 import numpy as np
 import torch
 
-from npfield_ros1.dataset.config import ObstacleConfig
-from npfield_ros1.geometry import Footprint, validate_polygon
+from npfield_ros1.geometry import Footprint, ObstacleConfig, obstacle_cells_batch, validate_polygon
 from npfield_ros1.models.checkpoint import load_model
-from npfield_ros1.models.common import NO_OBSTACLE
+from npfield_ros1.models.features import NO_OBSTACLE
 from npfield_ros1.models.errors import ModelError
 
 
@@ -37,11 +37,6 @@ class NeuralPotential:
         self.window = self.size * self.res
         self.horizon = model.cfg.horizon
         self.meta = meta or {}
-        # The dataset's renderer draws obstacles into frames; its config is built once here
-        # rather than on every encode (a per-re-plan path).
-        from npfield_ros1.dataset.config import DatasetConfig
-
-        self._render_cfg = DatasetConfig(submap_size=self.size, resolution=self.res, obstacle=obstacle)
         self._fp_cache = {}  # polygon bytes -> footprint image
         self._fp_emb_cache = {}  # footprint image bytes -> its embedding (1, F)
         for p in self.model.parameters():
@@ -54,7 +49,8 @@ class NeuralPotential:
         model, blob = load_model(path, variant, device)
         cfg = blob.get("dataset", {}).get("obstacle")
         obs = ObstacleConfig(**cfg) if cfg else ObstacleConfig()
-        return cls(model, device, threads, max_obstacles, obs, {"path": str(path), "metrics": blob.get("metrics", {})})
+        return cls(model, device, threads, max_obstacles, obs, {"path": str(path), "metrics": blob.get("metrics", {}),
+                                                                "history": blob.get("history", [])})
 
     @property
     def variant(self) -> str:
@@ -87,7 +83,7 @@ class NeuralPotential:
 
     def _fp_embedding(self, fp: np.ndarray) -> torch.Tensor:
         """The footprint encoder's output for one image, (1, F): the robot's footprint is the
-        same every re-plan, so it is encoded once (0.3 ms per StaticMLP encode saved)."""
+        same every re-plan, so it is encoded once."""
         key = fp.tobytes()
         if key not in self._fp_emb_cache:
             with torch.no_grad():
@@ -105,6 +101,8 @@ class NeuralPotential:
             raise ModelError("obstacles must be (M, 3) [x, y, heading] or (M, 4) [.., speed], got %s" % (a.shape,))
         if not np.all(np.isfinite(a)):
             raise ModelError("obstacle states contain NaN or infinite values")
+        if a.shape[1] == 4 and np.any(a[:, 3] < 0):
+            raise ModelError("obstacle speeds must be >= 0 m/s (the heading gives the direction)")
         if a.shape[1] == 3:
             a = np.column_stack([a, np.full(len(a), self.obstacle.speed)])
         centre = self.window / 2
@@ -113,14 +111,12 @@ class NeuralPotential:
 
     def _render(self, submap, obstacles, steps) -> np.ndarray:
         """(len(steps), S, S) frames: the sub-map with every obstacle drawn where constant
-        velocity puts it at each step k (as the dataset draws its frames)."""
-        from npfield_ros1.dataset.sampling import obstacle_cells_batch
-
+        velocity puts it at each step k (the dataset's own rasteriser)."""
         out = np.repeat(submap[None], len(steps), axis=0)
         t = np.asarray(steps, dtype=np.float64) * self.obstacle.dt  # (K,) s
         for x, y, th, v in obstacles:
             poses = np.column_stack([x + v * t * math.cos(th), y + v * t * math.sin(th), np.full(len(t), th)])
-            kk, rr, cc = obstacle_cells_batch(poses, self._render_cfg, submap.shape)
+            kk, rr, cc = obstacle_cells_batch(poses, self.obstacle, self.res, submap.shape)
             out[kk, rr, cc] = 100
         return out
 
@@ -136,8 +132,8 @@ class NeuralPotential:
             if self.model.dynamic:
                 frame = self._render(grid, obs, [0])  # (1, S, S)
                 enc = self.model.encode(torch.from_numpy(frame).to(dev), fp_embedding=fp_emb)
-                states = obs[:, :3] if len(obs) else np.asarray([NO_OBSTACLE])
-                states_t = torch.as_tensor(states, dtype=torch.float32, device=dev)  # (M', 3)
+                states = obs if len(obs) else np.asarray([NO_OBSTACLE])  # x, y, heading, speed
+                states_t = torch.as_tensor(states, dtype=torch.float32, device=dev)  # (M', 4)
             else:
                 frames = self._render(grid, obs, range(1, self.horizon + 1))  # (H, S, S)
                 # Frames without an obstacle in view are all the static map: encode each
@@ -212,9 +208,16 @@ class PotentialContext:
                     return m.query(self.enc, p[:, None, :])[:, 0, 0].double().cpu().numpy()
                 y, g = m.query_jacobian(self.enc, p[:, None, :])  # frame k with pose k: (H, 1, 1), (H, 1, 1, 3)
             return y[:, 0, 0].double().cpu().numpy(), g[:, 0, 0].double().cpu().numpy()
-        # One output per pose (the diagonal): one reverse pass beats the GPT's forward mode
-        # (5.4-6.9 vs 8.1-9.4 ms, measured); for the DynamicMLP the two measure the same
-        # (~1.7 ms) since its forward mode got faster, so both take this path.
+        if m.stage_jacobian == "forward":
+            with torch.no_grad():
+                if not jacobian:
+                    return torch.diagonal(self._all_steps(p)).double().cpu().numpy()
+                y, g = self._all_steps(p, forward_jacobian=True)  # (H, H), (H, H, 3)
+            k = torch.arange(h)
+            return y[k, k].double().cpu().numpy(), g[k, k].double().cpu().numpy()
+        # One output per pose (the diagonal), so one reverse pass gives the whole Jacobian:
+        # for the GPT faster than its forward mode, which pushes three tangents through
+        # every token of every pose (README, inference).
         p = p.clone().requires_grad_(jacobian)
         with torch.set_grad_enabled(jacobian):
             vals = torch.diagonal(self._all_steps(p))  # (H,)

@@ -9,16 +9,16 @@ from dataclasses import dataclass, field
 import torch
 import torch.nn.functional as F
 
-from npfield_ros1.models.common import (
-    EncoderConfig, PotentialModel, OccupancyDecoder, context_split, gelu_and_grad, mlp, pose_features, pose_features_vjp,
-    probe_features_vjp,
-)
+from npfield_ros1.models.base import PotentialModel, context_split, mlp
+from npfield_ros1.models.encoders import EncoderConfig, OccupancyDecoder
+from npfield_ros1.models.features import pose_features
+from npfield_ros1.models.jacobians import gelu_and_grad, pose_features_vjp, probe_features_vjp
 
 
 @dataclass
 class StaticMLPConfig:
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
-    hidden: int = 128  # MLP width: 256 measured 2.3 ms for potential + Jacobian (N = 10 x H), 128 meets the 2 ms target
+    hidden: int = 128  # MLP width: 256 missed the 2 ms target of potential + Jacobian (N = 10 x H)
     layers: int = 3  # hidden layers of the head
     horizon: int = 10  # steps the inference API returns (one frame each)
 
@@ -65,8 +65,7 @@ class StaticMLP(PotentialModel):
 
         One output per query, so a single reverse pass gives every row of the Jacobian
         (each output depends on its own pose only), written out by hand instead of
-        autograd's graph: with the other inference changes, potential + Jacobian for
-        N = 10 x H went 1.72-2.14 -> 1.45-1.58 ms (old and new code alternated, measured).
+        autograd's graph, which at inference sizes costs more than the arithmetic.
         """
         zs, d_act, n_probe, w = self._logits(enc, poses, with_grad=True)
         y = torch.sigmoid(zs[-1])  # (B, Q, 1)

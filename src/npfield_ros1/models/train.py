@@ -4,17 +4,19 @@ checkpoint and resume, optional bf16 autocast on CUDA, DistributedDataParallel u
 import math
 import os
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import List
 
 import torch
 import torch.distributed as dist
+import torch.nn.functional as F
 
 from npfield_ros1.config import ConfigError, from_dict, read_yaml
 from npfield_ros1.dataset import PotentialDataset
 from npfield_ros1.models import VARIANTS, build_model
-from npfield_ros1.models.checkpoint import dataset_summary, read_checkpoint, save_checkpoint
-from npfield_ros1.models.common import map_loss, potential_loss
+from npfield_ros1.models.checkpoint import dataset_summary, legacy_config, read_checkpoint, save_checkpoint
+from npfield_ros1.models.checkpoint import history as history_of
 from npfield_ros1.models.data import BatchSampler
 from npfield_ros1.models.errors import ModelError
 
@@ -37,6 +39,10 @@ class TrainConfig:
     seed: int = 0
     amp: bool = False  # bf16 autocast on CUDA only
     threads: int = 2  # intra-op CPU threads per process
+    # A checkpoint to start from (fine-tuning): its weights, a fresh optimizer and schedule;
+    # parameters it lacks (a newer input's) keep their initialisation. "" = from scratch.
+    init: str = ""
+    freeze: List[str] = field(default_factory=list)  # parameter-name prefixes kept fixed (e.g. map_enc)
 
     def __post_init__(self):
         if min(self.steps, self.batch_frames, self.queries_per_frame, self.val_every, self.val_frames, self.threads) < 1:
@@ -47,14 +53,35 @@ class TrainConfig:
             raise ConfigError("train.near_dynamic must lie in [0, 1]")
 
 
-def load_train_config(path, variant: str):
-    """(TrainConfig, model-config overrides) for ``variant`` from the training YAML."""
+def load_train_config(path, variant: str, stage: str = None):
+    """(TrainConfig, model-config overrides) for ``variant`` from the training YAML; a
+    ``stage`` (a key of the variant's ``stages``) overrides the variant's section in turn."""
     data = read_yaml(path)
     merged = dict(data.get("common", {}))
     section = dict(data.get(variant, {}) or {})
+    stages = section.pop("stages", {}) or {}
     model_over = section.pop("model", {}) or {}
     merged.update(section)
-    return from_dict(TrainConfig, merged, "%s:%s" % (path, variant)), model_over
+    if stage is not None:
+        if stage not in stages:
+            raise ConfigError("%s: %s has no stage %r (known: %s)" % (path, variant, stage, ", ".join(stages) or "none"))
+        over = dict(stages[stage])
+        model_over = dict(model_over, **(over.pop("model", {}) or {}))
+        merged.update(over)
+    where = "%s:%s%s" % (path, variant, "" if stage is None else ".stages." + stage)
+    return from_dict(TrainConfig, merged, where), model_over
+
+
+def map_loss(logits: torch.Tensor, grid: torch.Tensor) -> torch.Tensor:
+    """Cross-entropy of the occupancy reconstruction (unknown counts as occupied)."""
+    target = ((grid.to(torch.int16) >= 50) | (grid.to(torch.int16) < 0)).float()
+    return F.binary_cross_entropy_with_logits(logits, target)
+
+
+def potential_loss(pred: torch.Tensor, target: torch.Tensor, dist: torch.Tensor, alpha: float, sigma: float):
+    """Weighted MSE: mean of (1 + alpha exp(-(d/sigma)^2 / 2)) (yhat - y)^2; all (B, H)."""
+    w = 1.0 + alpha * torch.exp(-0.5 * (dist / sigma) ** 2)
+    return (w * (pred - target) ** 2).mean()
 
 
 def _lr(step, cfg: TrainConfig):
@@ -99,18 +126,31 @@ def train(variant: str, data_dir, out, cfg: TrainConfig, model_overrides=None, d
     mcfg = from_dict(cfg_cls, model_overrides or {}, "model")
     mcfg.encoder.submap_size, mcfg.encoder.resolution = ds.size, ds.resolution
     mcfg.horizon = ds.config["obstacle"]["horizon"]
+    if hasattr(mcfg, "dt"):
+        mcfg.dt = float(ds.config["obstacle"]["dt"])
     model = build_model(variant, mcfg).to(device)
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    step0, history = 0, []
+    step0, history, runs = 0, [], []
     out = Path(out)
-    if resume and out.exists():
+    resuming = resume and out.exists()
+    if cfg.init and not resuming:
+        runs = _init_from(model, cfg.init, variant, log)
+    for name, p in model.named_parameters():
+        if any(name.startswith(f) for f in cfg.freeze):
+            p.requires_grad_(False)
+    opt = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=cfg.lr,
+                            weight_decay=cfg.weight_decay)
+    if resuming:
         blob = read_checkpoint(out)
         if blob.get("variant") != variant or "train_state" not in blob:
             raise ModelError("%s: exists but is not a resumable %s checkpoint (remove it or pass --no-resume)" % (out, variant))
         model.load_state_dict(blob["state_dict"])
         opt.load_state_dict(blob["train_state"]["optimizer"])
         step0, history = blob["train_state"]["step"], blob["train_state"]["history"]
+        runs = history_of(blob)
         log("resuming %s from step %d" % (out, step0))
+    summary = dataset_summary(ds)
+    run = {"train_config": asdict(cfg), "steps": [step0, step0], "dataset_sha256": summary["manifest_sha256"],
+           "variant_config": asdict(mcfg), "init": cfg.init or None, "resumed": bool(resuming)}
     core = model
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(model)
@@ -144,16 +184,40 @@ def train(variant: str, data_dir, out, cfg: TrainConfig, model_overrides=None, d
             metrics = {"step": step + 1, "val_loss_pot": v_pot.item(), "val_loss_map": v_map.item(), "val_mae": mae,
                        "train_loss_pot": l_pot.item(), "seconds": round(time.perf_counter() - t0, 1)}
             history.append(metrics)
+            run["steps"][1] = step + 1
             if rank == 0:
                 log("step %d: val_mae %.4f val_pot %.5f val_map %.4f" % (step + 1, mae, v_pot.item(), v_map.item()))
                 save_checkpoint(out, core, {
-                    "dataset": dataset_summary(ds), "train_config": asdict(cfg), "metrics": {"validation": metrics},
+                    "dataset": summary, "train_config": asdict(cfg), "metrics": {"validation": metrics},
+                    "history": runs + [run],
                     "train_state": {"optimizer": opt.state_dict(), "step": step + 1, "history": history},
                 })
     if world > 1:
         dist.barrier()
         dist.destroy_process_group()
     return metrics
+
+
+def _init_from(model, path, variant: str, log) -> list:
+    """Load the weights of checkpoint ``path`` into ``model`` (same variant); parameters the
+    checkpoint lacks must be ones the model's newer inputs added (their zero initialisation
+    keeps the old behaviour). Returns the checkpoint's training history."""
+    blob = read_checkpoint(path)
+    if blob.get("variant") != variant:
+        raise ModelError("%s: init checkpoint is variant %r, expected %r" % (path, blob.get("variant"), variant))
+    old = legacy_config(variant, blob["config"])
+    if old.get("encoder", {}).get("sdf_input") is False and model.cfg.encoder.sdf_input:
+        raise ModelError("%s: init checkpoint has no distance channel; train from scratch" % path)
+    try:
+        missing, unexpected = model.load_state_dict(blob["state_dict"], strict=False)
+    except RuntimeError as exc:  # shapes differ: another width or encoder
+        raise ModelError("%s: weights do not fit the %s architecture: %s" % (path, variant, str(exc).splitlines()[-1].strip())) from None
+    new_inputs = ("speed_w", "heads.w_speed", "fusion_speed.")
+    bad = [k for k in missing if not k.startswith(new_inputs)] + list(unexpected)
+    if bad:
+        raise ModelError("%s: weights do not fit the %s architecture (%s)" % (path, variant, ", ".join(bad[:4])))
+    log("initialised from %s (new, zero-initialised: %s)" % (path, ", ".join(missing) or "none"))
+    return history_of(blob)
 
 
 def strip_train_state(path) -> None:

@@ -3,8 +3,9 @@ problems built on it (CIAO*'s convex-region OCP; the neural-potential SQP MPC: i
 configuration, SQP, execution model, safety check and control cycle in one file each).
 """
 
-from npfield_ros1.mpc.config import MPCConfig, MPCError
+from npfield_ros1.mpc.config import MPCConfig
 from npfield_ros1.mpc.controller import ExecutedPlan, NPFieldMPC
 from npfield_ros1.mpc.dynamics import casadi_rk4
+from npfield_ros1.mpc.errors import MPCError
 
 __all__ = ["casadi_rk4", "ExecutedPlan", "MPCConfig", "MPCError", "NPFieldMPC"]

@@ -1,13 +1,9 @@
-"""The neural-potential MPC's configuration (the ``mpc:`` section of a plugin) and error."""
+"""The neural-potential MPC's configuration (the ``mpc:`` section of a plugin)."""
 
 from dataclasses import dataclass, field
 
 from npfield_ros1.config import ConfigError
 from npfield_ros1.geometry.kinematics import DiffDriveLimits
-
-
-class MPCError(RuntimeError):
-    """Raised for bad MPC configuration or input (solver trouble is a flagged result)."""
 
 
 @dataclass
@@ -36,6 +32,7 @@ class MPCConfig:
     w_walker: float = 10.0  # weight on entering a walker's predicted disc (the model alone under-predicts fast walkers)
     walker_clearance: float = 0.9  # m centre to centre: the body's half-diagonal 0.6 + a walker's half-width 0.3
     walker_range: float = 6.0  # m: walkers farther than this do not enter the cost
+    still_speed: float = 0.15  # m/s: slower tracks are planned as standing (a standing person's tracked velocity is noise)
     people_speed: float = 0.2  # m/s desired next to a tracked person: one can step out at 1.4 m/s
     people_near: float = 1.5  # m centre to centre: people_speed at or below this
     people_far: float = 3.0  # m: the full speed from this distance on (linear between)
@@ -53,7 +50,7 @@ class MPCConfig:
         if min(self.w_pos, self.w_heading, self.w_speed, self.w_a, self.w_w, self.w_obstacle) < 0:
             raise ConfigError("mpc weights must be >= 0")
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
-               self.walker_clearance, self.walker_range) < 0 or self.check_substeps < 1:
+               self.walker_clearance, self.walker_range, self.still_speed) < 0 or self.check_substeps < 1:
             raise ConfigError("mpc: the margins, walker terms and evade_reverse_speed must be >= 0, check_substeps >= 1")
         if not 0 <= self.people_speed <= self.speed or not 0 <= self.people_near <= self.people_far:
             raise ConfigError("mpc: need 0 <= people_speed <= speed and 0 <= people_near <= people_far")

@@ -10,7 +10,7 @@ go from map to window frame by subtracting the window origin.
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -18,10 +18,24 @@ from npfield_ros1.geometry import ObstacleSet, reference_trajectory, validate_pa
 from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.geometry.polygon import validate_polygon
 from npfield_ros1.maps import GridMap, crop_window
-from npfield_ros1.mpc.config import MPCConfig, MPCError
+from npfield_ros1.mpc.config import MPCConfig
+from npfield_ros1.mpc.errors import MPCError
 from npfield_ros1.mpc.execution import BaseExecution
 from npfield_ros1.mpc.safety import SafetyCheck
 from npfield_ros1.mpc.sqp import GaussNewtonSQP
+
+
+@dataclass
+class Fallback:
+    """What is executed instead of an unusable optimised plan."""
+
+    U: np.ndarray  # (N, 2) its controls
+    X: np.ndarray  # (N+1, 4) its states, rolled out as the base executes them
+    u0: np.ndarray  # (2,) the control sent now
+    v_lo: object  # lowest speed the command may reach (an escape backing away), None: the limits' v_min
+    plan: object  # the ExecutedPlan the next cycle continues from; None: the current one goes on
+    status: str  # "<reason>:<fallback name>"
+    verdict: object  # its SafetyVerdict
 
 
 @dataclass
@@ -84,6 +98,16 @@ class NPFieldMPC:
         R = np.array([c.walker_clearance + c.walker_speed_margin * o.speed for o in near])
         return Q, R
 
+    def _as_planned(self, obstacles: ObstacleSet) -> ObstacleSet:
+        """The obstacles as the plan treats them: a track slower than still_speed stands.
+        A standing person's tracked velocity is noise of a few cm/s; extrapolated over the
+        5 s horizon it sweeps half a metre in a random direction and blocks a passage
+        beside them (the tracker's estimate settles above this once they walk)."""
+        still = self.cfg.still_speed
+        if not any(0.0 < o.speed < still for o in obstacles.obstacles):
+            return obstacles
+        return ObstacleSet([replace(o, vx=0.0, vy=0.0) if o.speed < still else o for o in obstacles.obstacles])
+
     def _cautious_speed(self, x0, obstacles: ObstacleSet) -> float:
         """The desired speed, lowered next to tracked people: a standing person can step
         out at walking speed, and a slow robot can stop or back off in the time left."""
@@ -114,7 +138,9 @@ class NPFieldMPC:
     def step(self, state, reference_path, grid: GridMap, obstacles: ObstacleSet = ObstacleSet(), t: float = 0.0):
         """state (x, y, theta, v) map frame; reference_path (K, 2) map frame; obstacles now.
 
-        Returns (u (2,), predicted trajectory (N+1, 4), info dict).
+        Returns (u (2,), predicted trajectory (N+1, 4), info dict). The trajectory and
+        info describe the plan executed: after a fallback (``ok`` false, ``status``
+        "<reason>:<fallback>") its states, safety verdict and stage potentials.
         """
         c, n = self.cfg, self.cfg.horizon
         t_start = time.perf_counter()
@@ -122,6 +148,7 @@ class NPFieldMPC:
         if x0.shape != (4,) or not np.all(np.isfinite(x0)):
             raise MPCError("state must be 4 finite numbers (x, y, theta, v)")
         path = validate_path(reference_path, "reference_path")
+        obstacles = self._as_planned(obstacles)
         ref = reference_trajectory(path, x0[:2], self._cautious_speed(x0, obstacles), c.dt, n)
         # Unwrap reference headings next to the robot's so the residual is continuous.
         ref[:, 2] = x0[2] + wrap_angle(ref[:, 2] - x0[2])
@@ -145,7 +172,8 @@ class NPFieldMPC:
             self.detour = None
         ref_main = ref if self.detour is None else self._shifted(ref, self.detour[1])
         walkers = self._walker_discs(x0, obstacles)
-        U, X, vals, iters, status = self.sqp.solve(x0, ref_main, ctx, window, U0, walkers=walkers)
+        sol = self.sqp.solve(x0, ref_main, ctx, window, U0, walkers=walkers)
+        U, X, vals, iters, status = sol.U, sol.X, sol.potential, sol.iterations, sol.status
         if self.detour is not None and status == "ok":
             status = "ok:detour_%s" % self.detour[0]
         t_solve = time.perf_counter()
@@ -163,14 +191,14 @@ class NPFieldMPC:
                 for side, sign in (("right", -1.0), ("left", 1.0)):
                     if self.detour is not None and self.detour[0] == side:
                         continue  # that is what was just solved
-                    Ud, Xd, vd, itd, std = self.sqp.solve(x0, self._shifted(ref, sign), ctx, window, U,
-                                                          budget=c.detour_iterations, walkers=walkers)
-                    iters += itd
-                    if std == "solver_failed":
+                    det = self.sqp.solve(x0, self._shifted(ref, sign), ctx, window, U,
+                                         budget=c.detour_iterations, walkers=walkers)
+                    iters += det.iterations
+                    if det.status == "solver_failed":
                         continue
-                    vd_check = self.safety.check(Xd, obstacles)
-                    if vd_check.safe:
-                        U, X, vals, verdict = Ud, Xd, vd, vd_check
+                    det_verdict = self.safety.check(det.X, obstacles)
+                    if det_verdict.safe:
+                        U, X, vals, verdict = det.U, det.X, det.potential, det_verdict
                         status = "ok:detour_%s" % side
                         self.detour = (side, sign)
                         break
@@ -180,7 +208,10 @@ class NPFieldMPC:
         v_lo = None
         plan = ExecutedPlan(U, n, t)  # what the next cycle continues from
         if fallback is not None:
-            U, X, u0, v_lo, plan, status, verdict = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles)
+            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles)
+            U, X, u0, v_lo, plan, status, verdict = fb.U, fb.X, fb.u0, fb.v_lo, fb.plan, fb.status, fb.verdict
+            # info describes the plan executed, not the optimised one it replaced.
+            vals = self.sqp.potential_values(ctx, X, window)
         if plan is not None:  # a continued plan keeps its controls and start time
             self.plan = plan
         self.prev_X = X
@@ -204,7 +235,7 @@ class NPFieldMPC:
         safe: the wall-clear candidate that keeps farthest from the obstacles (braking
         when none is wall-clear). All are rolled out as the base executes them.
 
-        Returns (U, X, u0, v_lo, plan, status, the executed plan's SafetyVerdict)."""
+        Returns a :class:`Fallback`."""
         c, n = self.cfg, self.cfg.horizon
         ex = self.exec
         candidates = []
@@ -243,7 +274,7 @@ class NPFieldMPC:
             chosen = best
         (name, Uc, n_plan, shift, lo, new_plan), Xc, v = chosen
         u0 = np.array(ex.control(Uc, n_plan, shift, x0[3], lo)[:2], dtype=np.float64)
-        return Uc, Xc, u0, lo, new_plan, "%s:%s" % (fallback, name), v
+        return Fallback(Uc, Xc, u0, lo, new_plan, "%s:%s" % (fallback, name), v)
 
     def reset(self):
         self.plan = self.prev_X = self.detour = None

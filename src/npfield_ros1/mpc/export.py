@@ -3,7 +3,9 @@ inside their own expression graph (compiled, no PyTorch call per iteration).
 
 The graph is built once per model with the per-re-plan quantities as inputs:
 
-    J(pose (3,), ctx (hidden,), fmap (C*s*s,), sdf (S*S,), obstacle (3,)) -> (H,) potentials
+    J(pose (3,), ctx (hidden,), fmap (C*s*s,), sdf (S*S,), obstacle (3,) or (4,)) -> (H,) potentials
+
+(the obstacle is (x, y, heading, speed) for a model with the speed input, else (x, y, heading))
 
 ``ctx`` is the constant part of the trunk's first layer (W_ctx @ [g, fp, obs] + b), computed
 once per re-plan by :func:`replan_inputs`; ``fmap`` the attended map features and ``sdf`` the
@@ -18,8 +20,9 @@ import casadi as ca
 import numpy as np
 import torch
 
-from npfield_ros1.models.common import obstacle_features
-from npfield_ros1.models.dynamic_mlp import DynamicMLP
+from npfield_ros1.models.dynamic_mlp import SPEED_STEPS, DynamicMLP
+from npfield_ros1.models.features import obstacle_features, obstacle_speed
+from npfield_ros1.mpc.errors import MPCError
 
 
 def _gelu(x):
@@ -32,14 +35,15 @@ def _dm(t: torch.Tensor) -> ca.DM:
 
 def export_dynamic_mlp(model: DynamicMLP) -> ca.Function:
     if not isinstance(model, DynamicMLP):
-        raise TypeError("export is implemented for NPField-DynamicMLP only")
+        raise MPCError("export is implemented for NPField-DynamicMLP only")
     e = model.cfg.encoder
     window = e.submap_size * e.resolution
     s = (e.submap_size + 3) // 4  # the feature map's side
     c_n, hidden = e.channels, model.cfg.hidden
     side = e.submap_size
     pose, ctx = ca.MX.sym("pose", 3), ca.MX.sym("ctx", hidden)
-    fmap, obs = ca.MX.sym("fmap", c_n * s * s), ca.MX.sym("obstacle", 3)
+    speed = model.cfg.speed_input
+    fmap, obs = ca.MX.sym("fmap", c_n * s * s), ca.MX.sym("obstacle", 4 if speed else 3)
     sdf = ca.MX.sym("sdf", side * side)
     x, y, th = pose[0], pose[1], pose[2]
     axis, axis_full = np.arange(s, dtype=float), np.arange(side, dtype=float)
@@ -67,14 +71,25 @@ def export_dynamic_mlp(model: DynamicMLP) -> ca.Function:
     var_in = ca.vertcat(*probes, *feats, *rel)
     lin0 = model.trunk[0][0]
     n_ctx = e.map_embed + e.fp_embed + 4
-    h = _gelu(ctx + ca.mtimes(_dm(lin0.weight[:, n_ctx:]), var_in))
+    pre = ctx + ca.mtimes(_dm(lin0.weight[:, n_ctx:]), var_in)
+    off = []
+    if speed:  # speed offsets r(v t) - r(v_ref t) of steps 1..H (features.speed_offsets)
+        v_ref = model.cfg.speed_ref
+        for k in range(model.cfg.horizon):
+            t = model.cfg.dt * (k + 1)
+            r_v = ca.sqrt((dx - obs[3] * t * co) ** 2 + (dy - obs[3] * t * so) ** 2 + 1e-6)
+            r_ref = ca.sqrt((dx - v_ref * t * co) ** 2 + (dy - v_ref * t * so) ** 2 + 1e-6)
+            off.append(r_v - r_ref)
+        pre = pre + ca.mtimes(_dm(model.speed_w[1:].T), ca.vertcat(*[off[k - 1] for k in SPEED_STEPS]))
+    h = _gelu(pre)
     layers = [m for m in model.trunk[0] if isinstance(m, torch.nn.Linear)][1:]
     for lin in layers:
         h = _gelu(ca.mtimes(_dm(lin.weight), h) + _dm(lin.bias))
     heads = model.heads
     outs = []
     for k in range(model.cfg.horizon):
-        hk = _gelu(ca.mtimes(_dm(heads.w1[k].T), h) + _dm(heads.b1[k]))
+        zk = ca.mtimes(_dm(heads.w1[k].T), h) + _dm(heads.b1[k])
+        hk = _gelu(zk + off[k] * _dm(heads.w_speed[k]) if speed else zk)
         outs.append(1.0 / (1.0 + ca.exp(-(ca.dot(_dm(heads.w2[k]), hk) + float(heads.b2[k])))))
     return ca.Function("npfield_dynamic_mlp", [pose, ctx, fmap, sdf, obs], [ca.vertcat(*outs)],
                        ["pose", "ctx", "fmap", "sdf", "obstacle"], ["J"])
@@ -84,11 +99,13 @@ def replan_inputs(model: DynamicMLP, enc: dict, obstacle) -> tuple:
     """(ctx, fmap, sdf) numeric inputs of the exported function for one encoding and obstacle."""
     e = model.cfg.encoder
     window = e.submap_size * e.resolution
-    ob = torch.as_tensor(np.asarray(obstacle, dtype=np.float32)).reshape(1, 3)
+    ob = torch.as_tensor(np.asarray(obstacle, dtype=np.float32)).reshape(1, -1)
     with torch.no_grad():
-        c = torch.cat([enc["g"], enc["fp"], obstacle_features(ob, window)], -1)[0]  # (n_ctx,)
+        c = torch.cat([enc["g"], enc["fp"], obstacle_features(ob[:, :3], window)], -1)[0]  # (n_ctx,)
         lin0 = model.trunk[0][0]
         ctx = lin0.weight[:, : c.shape[0]] @ c + lin0.bias
+        if model.cfg.speed_input:  # the trunk's (v - v_ref) row, as in DynamicMLP._first_layer
+            ctx = ctx + (obstacle_speed(ob, model.cfg.speed_ref)[0, 0] - model.cfg.speed_ref) * model.speed_w[0]
         fmap = enc["fmap"][0].permute(1, 2, 0).reshape(-1)  # (s_y, s_x, C) flattened: C fastest
         side = e.submap_size
         sdf = enc["sdf"][0, 0].reshape(-1) if "sdf" in enc else torch.zeros(side * side)  # (S_y, S_x) flattened

@@ -13,12 +13,25 @@ Stage poses outside the model's window are evaluated at the nearest window point
 zero gradient across the border.
 """
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
 from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.mpc.config import MPCConfig
 from npfield_ros1.mpc.dynamics import casadi_rk4
+
+
+@dataclass
+class SQPResult:
+    """One solve: the optimised plan and how it went."""
+
+    U: np.ndarray  # (N, 2) controls (a, omega)
+    X: np.ndarray  # (N+1, 4) states rolled out from x0
+    potential: np.ndarray  # (N,) stage potentials J_k(x_k)
+    iterations: int  # QP steps taken
+    status: str  # ok, not_converged (converged mode) or solver_failed
 
 
 class GaussNewtonSQP:
@@ -59,6 +72,14 @@ class GaussNewtonSQP:
         outside = (local[:, :2] < lo) | (local[:, :2] > hi)
         jac[:, :2][outside] = 0.0  # the clamp's derivative across the border
         return vals, jac
+
+    @staticmethod
+    def potential_values(ctx, X, window):
+        """Stage potentials (N,) of a plan's states X (N+1, 4), without gradients: what a
+        plan that was not optimised (a fallback) is reported with."""
+        local = window.to_local(X[1:, :3])
+        local[:, :2] = np.clip(local[:, :2], 1e-6, window.size_m - 1e-6)
+        return ctx.stage_potential(local, jacobian=False)
 
     @staticmethod
     def walker_penetration(X, walkers):
@@ -149,7 +170,7 @@ class GaussNewtonSQP:
 
 
     def solve(self, x0, ref, ctx, window, U, budget=None, walkers=None):
-        """SQP from controls ``U``: returns (U, X, stage potentials, iterations, status)."""
+        """SQP from controls ``U``: an :class:`SQPResult`."""
         c = self.cfg
         X = self.rollout(x0, U)
         iters, status = 0, "ok"
@@ -185,6 +206,6 @@ class GaussNewtonSQP:
         else:
             if c.mode == "converged" and budget > 0:
                 status = "not_converged"
-        return U, X, vals, iters, status
+        return SQPResult(U, X, vals, iters, status)
 
     # -- the control cycle ------------------------------------------------------------------

@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass, field
 from typing import List
 
-from npfield_ros1.navigation.errors import NavigationError
+from npfield_ros1.config import ConfigError
 
 RECOVERY_NAMES = ("clear_costmaps", "rotate", "back_up")
 DEFAULT_FOOTPRINT = [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]  # Husky, base_link [m]
@@ -16,7 +16,7 @@ DEFAULT_FOOTPRINT = [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]  # 
 
 def _check(ok: bool, message: str) -> None:
     if not ok:
-        raise NavigationError(message)
+        raise ConfigError(message)
 
 
 @dataclass

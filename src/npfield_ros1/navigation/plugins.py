@@ -3,7 +3,7 @@ with move_base's goal tolerances put into the local plugin's ``goal`` section.""
 
 from npfield_ros1.config import ConfigError
 from npfield_ros1.navigation.errors import NavigationError
-from npfield_ros1.planners.base import PlannerError
+from npfield_ros1.planners.errors import PlannerError
 from npfield_ros1.planners.registry import create_planner, planner_config
 
 

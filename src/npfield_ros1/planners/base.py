@@ -11,10 +11,6 @@ from npfield_ros1.geometry import ObstacleSet
 from npfield_ros1.maps import GridMap
 
 
-class PlannerError(ValueError):
-    """Bad planner name, configuration or input."""
-
-
 @dataclass
 class RobotState:
     """Robot state in the map frame."""

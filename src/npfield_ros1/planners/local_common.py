@@ -8,7 +8,8 @@ import numpy as np
 from npfield_ros1.config import from_dict
 from npfield_ros1.geometry import validate_path
 from npfield_ros1.maps import GridMap, crop_cells
-from npfield_ros1.planners.base import PlannerError, RobotState, VelocityCommand
+from npfield_ros1.planners.base import RobotState, VelocityCommand
+from npfield_ros1.planners.errors import PlannerError
 from npfield_ros1.planners.goal import GoalApproach
 from npfield_ros1.potential import occupancy_mask, sdf_cells
 

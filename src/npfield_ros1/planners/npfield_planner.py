@@ -105,7 +105,8 @@ class NPFieldPlanner(PathFollowerMixin, LocalPlanner):
         """The model's predicted potential over the last cycle's window at horizon step
         ``step`` (1..H) for the robot's heading, every ``stride``-th cell: (values (S', S'),
         origin (x, y), cell size); None before the first cycle. It evaluates (S / stride)^2
-        poses (GPT: about 0.25 s for 625 on one core), so call it at a viewer's rate."""
+        poses (625 at the default stride; README: the GPT's time for them), so call it at a
+        viewer's rate."""
         import numpy as np
 
         view = self.mpc.last_view

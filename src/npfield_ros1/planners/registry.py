@@ -6,7 +6,7 @@ Entries are imported lazily, so choosing Theta* never imports torch or CasADi.
 import importlib
 from typing import Dict, Tuple
 
-from npfield_ros1.planners.base import PlannerError
+from npfield_ros1.planners.errors import PlannerError
 
 _REGISTRY: Dict[str, Tuple[str, str]] = {
     "npfield_ros1/ThetaStar": ("npfield_ros1.planners.theta_star", "ThetaStarPlanner"),
@@ -27,10 +27,16 @@ def known_planners():
     return sorted(_REGISTRY)
 
 
+def _require_known(name: str) -> None:
+    if name not in _REGISTRY:
+        raise PlannerError("unknown planner %r (known: %s)" % (name, ", ".join(known_planners())))
+
+
 def planner_config(name: str, path) -> dict:
     """The section for plugin ``name`` in a planners YAML (e.g. config/planners.yaml)."""
     from npfield_ros1.config import read_yaml
 
+    _require_known(name)
     data = read_yaml(path)
     if name not in data:
         raise PlannerError("%s: no section for planner %r" % (path, name))
@@ -39,8 +45,7 @@ def planner_config(name: str, path) -> dict:
 
 def create_planner(name: str, config=None, **kwargs):
     """Instantiate plugin ``name`` with ``config`` (a mapping or the plugin's config dataclass)."""
-    if name not in _REGISTRY:
-        raise PlannerError("unknown planner %r (known: %s)" % (name, ", ".join(known_planners())))
+    _require_known(name)
     module, cls = _REGISTRY[name]
     plugin = getattr(importlib.import_module(module), cls)
     return plugin.from_config(config or {}, **kwargs)

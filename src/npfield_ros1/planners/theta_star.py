@@ -16,9 +16,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from npfield_ros1.config import from_dict
+from npfield_ros1.config import ConfigError, from_dict
 from npfield_ros1.maps import GridMap
-from npfield_ros1.planners.base import GlobalPlanner, PlannerError, PlanResult
+from npfield_ros1.planners.base import GlobalPlanner, PlanResult
+from npfield_ros1.planners.errors import PlannerError
 from npfield_ros1.potential import occupancy_mask, sdf_cells
 
 
@@ -33,9 +34,9 @@ class ThetaStarConfig:
 
     def __post_init__(self):
         if not self.robot_width >= 0:
-            raise PlannerError("theta_star.robot_width must be >= 0")
+            raise ConfigError("theta_star.robot_width must be >= 0")
         if not self.clearance_weight >= 0 or not self.preferred_clearance >= 0:
-            raise PlannerError("theta_star.clearance_weight and preferred_clearance must be >= 0")
+            raise ConfigError("theta_star.clearance_weight and preferred_clearance must be >= 0")
 
 
 @numba.njit(cache=True)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from npfield_ros1.config import ConfigError
 from npfield_ros1.geometry import points_in_polygon, validate_polygon, validate_pose
 from npfield_ros1.potential.errors import PotentialError
 
@@ -35,9 +36,9 @@ class PotentialConfig:
         for name in ("w1", "w2"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise PotentialError("potential.%s must be a positive finite number, got %r" % (name, v))
+                raise ConfigError("potential.%s must be a positive finite number, got %r" % (name, v))
         if not 0 < self.occupied_threshold <= 100:
-            raise PotentialError("potential.occupied_threshold must lie in (0, 100], got %r" % self.occupied_threshold)
+            raise ConfigError("potential.occupied_threshold must lie in (0, 100], got %r" % self.occupied_threshold)
 
 
 def occupancy_mask(grid: np.ndarray, unknown_is_occupied: bool = True, threshold: int = 50) -> np.ndarray:

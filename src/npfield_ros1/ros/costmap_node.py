@@ -3,7 +3,8 @@
 parameters, e.g. Husky's ``costmap_common.yaml`` plus ``costmap_local.yaml``).
 
 In: the static layer's map topic (nav_msgs/OccupancyGrid) and ``<map_topic>_updates``
-(map_msgs/OccupancyGridUpdate) with ``subscribe_to_updates``; each obstacle source's topic
+(map_msgs/OccupancyGridUpdate) with ``subscribe_to_updates``, or none with the layer's
+``octomap_file`` (the OctoMap's band of the costmap's footprint, read at start); each obstacle source's topic
 (sensor_msgs/LaserScan, or nav_msgs/OccupancyGrid for RTAB-Map's local grid); the dynamic
 layer's ``obstacles`` (npfield_ros1/DynamicObstacleArray); TF ``global_frame <-
 robot_base_frame`` and ``global_frame <-`` each sensor's frame.
@@ -16,7 +17,7 @@ Service: ``~clear_costmap`` (std_srvs/Empty) forgets the observations.
 import math
 import threading
 
-import diagnostic_updater
+import cv2
 import numpy as np
 import rospy
 import tf2_ros
@@ -37,9 +38,9 @@ from npfield_ros1.maps import MapError
 from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import grid_from_msg, obstacle_from_msg, pose_from_transform, scan_from_msg
 from npfield_ros1.ros.errors import RosInterfaceError
-from npfield_ros1.ros.node import Rejections
+from npfield_ros1.ros.node import Rejections, TransformWait, diagnostics, publish
 
-INPUT_ERRORS = (RosInterfaceError, CostmapError, MapError, tf2_ros.TransformException, ValueError)
+INPUT_ERRORS = (RosInterfaceError, CostmapError, MapError, tf2_ros.TransformException, ValueError, cv2.error)
 
 
 def move_base_topic(name: str) -> str:
@@ -61,6 +62,7 @@ class CostmapNode:
         self.buffer = tf2_ros.Buffer(rospy.Duration(10.0))
         self.listener = tf2_ros.TransformListener(self.buffer)
         self.rejections = Rejections(self.name.split("/")[-1])
+        self.tf_wait = TransformWait(self.name)  # the first observations may come before their transform
         # Not latched: as costmap_2d, a new subscriber is sent the last grid by the listener
         # (a latched copy would be the first grid ever published, older than the updates).
         self.pub_costmap = rospy.Publisher("~costmap", OccupancyGrid, queue_size=1,
@@ -72,7 +74,10 @@ class CostmapNode:
         self.last_pose_stamp = None
         self.status = ("starting", DiagnosticStatus.WARN)
         for layer in self.costmap.layers:
-            if isinstance(layer, StaticLayer):
+            if isinstance(layer, StaticLayer) and layer.cfg.octomap_file:
+                rospy.loginfo("%s: %s: the static map is %s, %d x %d cells (no map topic)" % (
+                    self.name, layer.name, layer.cfg.octomap_file, layer.map.shape[1], layer.map.shape[0]))
+            elif isinstance(layer, StaticLayer):
                 self.subs.append(rospy.Subscriber(move_base_topic(layer.cfg.map_topic), OccupancyGrid, self.on_map, layer, queue_size=1))
                 if layer.cfg.subscribe_to_updates:
                     self.subs.append(rospy.Subscriber(move_base_topic(layer.cfg.map_topic + "_updates"), OccupancyGridUpdate,
@@ -85,20 +90,20 @@ class CostmapNode:
                 self.subs.append(rospy.Subscriber(move_base_topic(layer.cfg.topic), DynamicObstacleArray, self.on_obstacles, layer,
                                                   queue_size=1))
         self.srv = rospy.Service("~clear_costmap", Empty, self.on_clear)
-        self.diag = diagnostic_updater.Updater()
-        self.diag.setHardwareID(self.name)
-        self.diag.add("costmap", self.on_diagnostics)
+        self.diag, self.diag_timer = diagnostics(self.name, "costmap", self.on_diagnostics)
         self.timer = rospy.Timer(rospy.Duration(1.0 / max(c.update_frequency, 1e-3)), self.on_update)
         self.pub_timer = (rospy.Timer(rospy.Duration(1.0 / c.publish_frequency), self.on_publish)
                           if c.publish_frequency > 0 else None)
-        self.diag_timer = rospy.Timer(rospy.Duration(1.0), lambda _e: self.diag.update())
 
     # -- inputs ----------------------------------------------------------------------------
     def _reject(self, what, exc):
+        if isinstance(exc, tf2_ros.TransformException) and self.tf_wait.tolerated(exc):
+            return
         self.rejections("rejected %s: %s" % (what, exc))
 
     def _lookup(self, frame, stamp):
         tf = self.buffer.lookup_transform(self.cfg.global_frame, frame, stamp, rospy.Duration(0.1))
+        self.tf_wait.succeeded()
         return pose_from_transform(tf)
 
     def _too_old(self, topic, stamp) -> bool:
@@ -208,7 +213,7 @@ class CostmapNode:
         msg = PolygonStamped()
         msg.header.stamp, msg.header.frame_id = now, self.cfg.global_frame
         msg.polygon.points = [Point32(float(x), float(y), 0.0) for x, y in fp]
-        self.pub_footprint.publish(msg)
+        publish(self.pub_footprint, msg)
 
     def _full_msg(self, values, stamp):
         m = self.costmap.master
@@ -231,14 +236,14 @@ class CostmapNode:
         if pub is None:
             return
         if pub[0] == "full":
-            self.pub_costmap.publish(self._full_msg(pub[1], stamp))
+            publish(self.pub_costmap, self._full_msg(pub[1], stamp))
         else:
             _, x, y, w, h, vals = pub
             msg = OccupancyGridUpdate()
             msg.header.stamp, msg.header.frame_id = stamp, self.cfg.global_frame
             msg.x, msg.y, msg.width, msg.height = x, y, w, h
             msg.data = vals.ravel().tolist()
-            self.pub_updates.publish(msg)
+            publish(self.pub_updates, msg)
 
     def send_full(self, peer_publish):
         """A new subscriber gets the last published grid at once, as costmap_2d sends it."""

@@ -25,18 +25,20 @@ import yaml
 
 from npfield_ros1.bag import BagError
 from npfield_ros1.resources import config_file, share_dir
+from npfield_ros1.ros.errors import DemoError
 
 # The first wide office scene of the multi set whose start and goal keep 0.8 m from the
 # walls at the simulator's 0.05 m (multi-007's goal is 0.35 m from one: move_base rejects it).
 SCENE = ("benchmarks/scenarios/multi.json", "multi-020")
+# launch/record.launch's topics (the costmaps too: npfield replay rebuilds the planner's
+# inputs from them), the predicted potential and the ground truth.
 TOPICS = ["/tf", "/tf_static", "/map", "/odometry/filtered", "/front/scan", "/obstacles", "/cmd_vel",
-          "/move_base/stats", "/move_base/potential", "/move_base/goal", "/move_base/result", "/move_base/feedback",
+          "/move_base/global_costmap/costmap", "/move_base/global_costmap/costmap_updates",
+          "/move_base/local_costmap/costmap", "/move_base/local_costmap/costmap_updates",
+          "/move_base/stats", "/move_base/potential", "/move_base/goal", "/move_base/cancel", "/move_base/result",
+          "/move_base/feedback", "/move_base/status", "/move_base/current_goal",
           "/husky_sim/ground_truth/pose", "/husky_sim/ground_truth/walkers", "/husky_sim/ground_truth/collision",
           "/husky_sim/ground_truth/min_clearance", "/diagnostics"]
-
-
-class DemoError(RuntimeError):
-    pass
 
 
 def _scene(name):

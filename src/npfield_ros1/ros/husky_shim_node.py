@@ -2,24 +2,20 @@
 out at ``~rate``; ``e_stop`` (std_msgs/Bool) latches zero; its state on ``/diagnostics``
 (diagnostic_updater, 1 Hz: OK driving or idle, ERROR with the e-stop engaged)."""
 
-import diagnostic_updater
 import rospy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Bool
 
 from npfield_ros1.husky import HuskyShim, HuskyShimConfig
-from npfield_ros1.ros.node import run
+from npfield_ros1.ros.node import diagnostics, publish, run
 
 
 class HuskyShimNode:
     def __init__(self, cfg: HuskyShimConfig):
         self.shim = HuskyShim(cfg)
         self.pub = rospy.Publisher("husky_velocity_controller/cmd_vel", Twist, queue_size=1)
-        self.diag = diagnostic_updater.Updater()
-        self.diag.setHardwareID("husky")
-        self.diag.add("velocity shim", self.on_diagnostics)
-        self.diag_timer = rospy.Timer(rospy.Duration(1.0), lambda _e: self.diag.update())
+        self.diag, self.diag_timer = diagnostics("husky", "velocity shim", self.on_diagnostics)
         rospy.Subscriber("cmd_vel", Twist, self.on_cmd, queue_size=1)
         rospy.Subscriber("e_stop", Bool, self.on_estop, queue_size=1)
         self.timer = rospy.Timer(rospy.Duration(1.0 / cfg.rate), self.on_timer)
@@ -37,7 +33,7 @@ class HuskyShimNode:
         v, w = self.shim.update(rospy.get_time())
         out = Twist()
         out.linear.x, out.angular.z = v, w
-        self.pub.publish(out)
+        publish(self.pub, out)  # a topic closed by the shutdown is not an error
 
     def on_diagnostics(self, stat):
         st = self.shim.status()

@@ -31,7 +31,7 @@ class NavigationNodeConfig:
     stop_cycles: int = 3  # zero cmd_vel sent after a goal ends, then silence (twist_mux's other inputs take over)
     service_timeout: float = 1.0  # s to wait for the costmaps' clear_costmap services
     potential_step: int = 1  # horizon step (1..H) of ~potential: 1 is where the walkers are 0.5 s ahead
-    potential_rate: float = 0.5  # Hz of ~potential while subscribed (the GPT takes ~0.25 s per field); 0: off
+    potential_rate: float = 0.5  # Hz of ~potential while subscribed (a field is 625 model poses); 0: off
 
     def __post_init__(self):
         if not (self.transform_tolerance > 0 and self.obstacles_timeout > 0 and 0 < self.local_costmap_offset < 0.5

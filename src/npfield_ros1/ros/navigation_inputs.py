@@ -8,6 +8,7 @@ import threading
 from dataclasses import dataclass, field
 from typing import List, Optional
 
+import cv2
 import numpy as np
 import rospy
 import tf2_ros
@@ -21,7 +22,7 @@ from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import grid_from_msg, obstacle_from_msg, pose_from_transform
 from npfield_ros1.ros.errors import RosInterfaceError
 
-INPUT_ERRORS = (RosInterfaceError, CostmapError, MapError, tf2_ros.TransformException, ValueError)
+INPUT_ERRORS = (RosInterfaceError, CostmapError, MapError, tf2_ros.TransformException, ValueError, cv2.error)
 
 
 @dataclass
@@ -77,7 +78,14 @@ class _Costmap:
             if not self.pair.ready:
                 return None, "", 0.0
             if self.grid_version != self.version:
-                self.grid, self.grid_version = self.pair.planner_grid(0.1, True), self.version
+                try:
+                    self.grid = self.pair.planner_grid(0.1, True)
+                except INPUT_ERRORS as exc:  # e.g. a resolution whose 0.1 m grid is over the cell limit
+                    self.rejections("rejected %s: %s" % (self.topic, exc))
+                    self.pair, self.grid = CostmapTopicPair(), None  # unusable until the next full costmap
+                self.grid_version = self.version
+                if self.grid is None:
+                    return None, "", 0.0
             return self.grid, self.pair.frame, self.stamp
 
 

@@ -18,7 +18,6 @@ import threading
 import time
 
 import actionlib
-import diagnostic_updater
 import rospy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, Twist
@@ -37,7 +36,7 @@ from npfield_ros1.ros.navigation_inputs import INPUT_ERRORS, NavigationInputs
 from npfield_ros1.ros.navigation_io import GoalReader, path_msg
 from npfield_ros1.ros.navigation_reconfigure import LiveTuning
 from npfield_ros1.ros.navigation_viz import horizon_markers, potential_msg
-from npfield_ros1.ros.node import Rejections
+from npfield_ros1.ros.node import Rejections, diagnostics, publish, shutting_down
 
 
 def _plan_dt(planner) -> float:
@@ -85,13 +84,13 @@ class NavigationNode:
         self.sub_simple = rospy.Subscriber("move_base_simple/goal", PoseStamped, self.on_simple_goal, queue_size=1)
         self.srv_plan = rospy.Service("~make_plan", GetPlan, self.on_make_plan)
         self.srv_clear = rospy.Service("~clear_costmaps", Empty, self.on_clear)
-        self.diag = diagnostic_updater.Updater()
-        self.diag.setHardwareID(self.name)
-        self.diag.add("navigation", self.on_diagnostics)
-        self.diag_timer = rospy.Timer(rospy.Duration(1.0), lambda _e: self.diag.update())
+        self.diag, self.diag_timer = diagnostics(self.name, "navigation", self.on_diagnostics)
         if cfg.potential_rate > 0 and hasattr(local_planner, "potential_view"):
             self.potential_timer = rospy.Timer(rospy.Duration(1.0 / cfg.potential_rate), self.on_potential)
         self.server.start()
+        # actionlib's status timer is stopped before the shutdown closes its topic (it would
+        # print "publish() to a closed topic" when the node is killed or Ctrl-C'd).
+        rospy.on_shutdown(self.server.status_timer.shutdown)
         self.thread = threading.Thread(target=self.loop, name="control", daemon=True)
         self.thread.start()
 
@@ -167,6 +166,8 @@ class NavigationNode:
             try:
                 self.cycle()
             except Exception as exc:  # the node never dies on bad input: stop and say why
+                if shutting_down():  # topics closed under a cycle (Ctrl-C, roslaunch ending): not a failure
+                    break
                 rospy.logerr_throttle(2.0, "%s: control cycle failed: %s" % (self.name, exc))
                 self._send(STOP)
                 self.status = ("control cycle failed: %s" % exc, DiagnosticStatus.ERROR, "STOPPED")
@@ -224,12 +225,12 @@ class NavigationNode:
             return
         if view is not None:
             values, origin, res = view
-            self.pub_potential.publish(potential_msg(values, res, origin, self.cfg.global_frame, rospy.Time.now()))
+            publish(self.pub_potential, potential_msg(values, res, origin, self.cfg.global_frame, rospy.Time.now()))
 
     def _send(self, cmd):
         msg = Twist()
         msg.linear.x, msg.angular.z = float(cmd.v), float(cmd.w)
-        self.pub_cmd.publish(msg)
+        publish(self.pub_cmd, msg)
 
     def _report(self, st, snap, message):
         h = self.handle
@@ -271,7 +272,7 @@ class NavigationNode:
         m.fallback = info.get("ok", True) is False
         m.state, m.message = state, message
         m.planner_status = st.planner_status if st is not None else ""
-        self.pub_stats.publish(m)
+        publish(self.pub_stats, m)
 
     def on_diagnostics(self, stat):
         message, level, state = self.status

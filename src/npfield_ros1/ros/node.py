@@ -2,6 +2,9 @@
 bad parameter into a fatal log and exit code 2, and the latched ``~rejected`` counter for
 malformed input."""
 
+import time
+
+import diagnostic_updater
 import rospy
 from std_msgs.msg import UInt32
 
@@ -54,3 +57,46 @@ class Rejections:
         self.count += 1
         self.pub.publish(UInt32(self.count))
         rospy.logwarn_throttle(self.period, "%s: %s (%d so far)" % (self.node, message, self.count))
+
+
+class TransformWait:
+    """A node's first inputs can come before its TF listener holds their transform (the
+    listener starts with the node; a scan stamped before the first transform received is
+    an extrapolation into the past, which no waiting cures). For ``grace`` s after the
+    first lookup, until one succeeds, a failed lookup is waited out (logged, not counted as
+    malformed input); after that every failure counts."""
+
+    def __init__(self, node: str, grace: float = 2.0):
+        self.node, self.grace, self.t0, self.ready = node, grace, None, False
+
+    def succeeded(self) -> None:
+        self.ready = True
+
+    def tolerated(self, exc) -> bool:
+        """Whether the failed lookup ``exc`` falls in the start-up grace."""
+        if self.ready:
+            return False
+        now = time.monotonic()
+        if self.t0 is None:
+            self.t0 = now
+        if now - self.t0 > self.grace:
+            return False
+        rospy.loginfo_throttle(1.0, "%s: waiting for the first transform (%s)" % (self.node, exc))
+        return True
+
+
+def diagnostics(hardware_id: str, name: str, callback, period: float = 1.0):
+    """A diagnostic_updater on ``/diagnostics`` with one task, updated every ``period`` s
+    (rqt_robot_monitor's rate); returns (updater, timer): keep both referenced."""
+    updater = diagnostic_updater.Updater()
+    updater.setHardwareID(hardware_id)
+    updater.add(name, callback)
+
+    def update(_event):
+        try:
+            updater.update()
+        except (rospy.ROSException, ValueError):  # the topic closed by the shutdown
+            if not shutting_down():
+                raise
+
+    return updater, rospy.Timer(rospy.Duration(period), update)

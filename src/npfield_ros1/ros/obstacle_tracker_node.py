@@ -5,7 +5,8 @@ that explains returns; remap to ``rtabmap/grid_map`` with RTAB-Map), TF from the
 frame to ``~map_frame``.
 Out: ``obstacles`` (npfield_ros1/DynamicObstacleArray, map frame), ``~markers``
 (visualization_msgs/MarkerArray: boxes, velocity arrows, ids), ``~rejected``
-(std_msgs/UInt32, latched: malformed scans or maps and scans without a transform),
+(std_msgs/UInt32, latched: malformed scans or maps and scans without a transform, except
+while the first transform is awaited for ``~transform_grace`` s),
 ``/diagnostics`` (1 Hz: OK tracking, WARN waiting for the map or the first scan, ERROR when
 no scan was processed within ``~scan_timeout``).
 """
@@ -13,7 +14,7 @@ no scan was processed within ``~scan_timeout``).
 import time
 from dataclasses import dataclass, field
 
-import diagnostic_updater
+import cv2
 import numpy as np
 import rospy
 import tf2_ros
@@ -30,7 +31,7 @@ from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import (grid_from_msg, obstacle_msg, pose_from_transform, quaternion_from_yaw,
                                          scan_from_msg)
 from npfield_ros1.ros.errors import RosInterfaceError
-from npfield_ros1.ros.node import Rejections, publish, run
+from npfield_ros1.ros.node import Rejections, TransformWait, diagnostics, publish, run
 from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError
 
 
@@ -39,6 +40,7 @@ class TrackerNodeConfig:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)  # the ROS-free tracker's parameters
     map_frame: str = "map"  # frame of the output and of the static map
     transform_timeout: float = 0.1  # s to wait for the scan's transform (one scan period)
+    transform_grace: float = 2.0  # s after the first scan in which a missing transform is awaited, not counted
     require_map: bool = True  # without a static map every return would start a track
     time_jump_reset: float = 2.0  # s: a scan this much older than the last is a clock reset (older ones: dropped)
     scan_timeout: float = 1.0  # s without a processed scan before /diagnostics says ERROR (ten scan periods)
@@ -46,6 +48,8 @@ class TrackerNodeConfig:
     def __post_init__(self):
         if not self.map_frame or not self.transform_timeout >= 0 or not self.time_jump_reset > 0:
             raise ConfigError("~map_frame must be set, ~transform_timeout >= 0 and ~time_jump_reset > 0")
+        if not self.transform_grace >= 0:
+            raise ConfigError("~transform_grace must be >= 0")
         if not self.scan_timeout > 0:
             raise ConfigError("~scan_timeout must be > 0")
 
@@ -59,14 +63,12 @@ class ObstacleTrackerNode:
         self.pub = rospy.Publisher("obstacles", DynamicObstacleArray, queue_size=2)
         self.pub_markers = rospy.Publisher("~markers", MarkerArray, queue_size=2)
         self.rejections = Rejections("obstacle_tracker")
+        self.tf_wait = TransformWait("obstacle_tracker", cfg.transform_grace)
         self._last_ids = set()
         self.scans, self.last_scan, self.n_tracks = 0, None, 0  # processed scans, wall time of the last
         # Names resolved before subscribing: a latched map can reach on_map first.
         self.map_topic, self.scan_topic = rospy.resolve_name("map"), rospy.resolve_name("front/scan")
-        self.diag = diagnostic_updater.Updater()
-        self.diag.setHardwareID(rospy.get_name())
-        self.diag.add("obstacle tracker", self.on_diagnostics)
-        self.diag_timer = rospy.Timer(rospy.Duration(1.0), lambda _e: self.diag.update())
+        self.diag, self.diag_timer = diagnostics(rospy.get_name(), "obstacle tracker", self.on_diagnostics)
         self.sub_map = rospy.Subscriber(self.map_topic, OccupancyGrid, self.on_map, queue_size=1)
         self.sub_scan = rospy.Subscriber(self.scan_topic, LaserScan, self.on_scan, queue_size=1)
 
@@ -79,19 +81,28 @@ class ObstacleTrackerNode:
                 raise RosInterfaceError("%s: frame %r, expected %r" % (self.map_topic, msg.header.frame_id,
                                                                         self.cfg.map_frame))
             self.tracker.set_static_map(grid_from_msg(msg, self.map_topic))
-        except (RosInterfaceError, MapError) as exc:
+        except (RosInterfaceError, MapError, TrackingError, cv2.error) as exc:
             self._reject("map", exc)
 
     def on_scan(self, msg: LaserScan):
         topic = self.scan_topic
         try:
             angles, ranges = scan_from_msg(msg, topic)
+        except RosInterfaceError as exc:
+            self._reject("scan on %s" % topic, exc)
+            return
+        try:
             tf = self.buffer.lookup_transform(self.cfg.map_frame, msg.header.frame_id, msg.header.stamp,
                                               rospy.Duration(self.cfg.transform_timeout))
             (sx, sy, yaw), _ = pose_from_transform(tf)
-        except (RosInterfaceError, tf2_ros.TransformException) as exc:
+        except tf2_ros.TransformException as exc:
+            if not self.tf_wait.tolerated(exc):  # the first scans may come before their transform
+                self._reject("scan on %s" % topic, exc)
+            return
+        except RosInterfaceError as exc:
             self._reject("scan on %s" % topic, exc)
             return
+        self.tf_wait.succeeded()
         if self.cfg.require_map and not self.tracker.has_map:
             rospy.logwarn_throttle(5.0, "obstacle_tracker: waiting for a map on %s" % self.map_topic)
             return

@@ -13,15 +13,19 @@ Out (REP 105 frames ``map -> odom -> base_link -> front_laser``):
   window from the laser, walkers in it).
 
 Ground truth for tests on ``~ground_truth/{pose,walkers,collision,collisions,min_clearance}``;
-``~rejected`` (std_msgs/UInt32, latched) counts dropped non-finite commands.
+``~rejected`` (std_msgs/UInt32, latched) counts dropped non-finite commands; ``/diagnostics``
+(1 Hz: OK simulating, WARN while the robot touches something or when the clock stalled
+beyond what the simulator replays).
 """
 
 import threading
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import rospy
 import tf2_ros
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import (PoseStamped, PoseWithCovarianceStamped, TransformStamped, Twist)
 from nav_msgs.msg import OccupancyGrid, Odometry
 from sensor_msgs.msg import LaserScan
@@ -30,7 +34,7 @@ from std_msgs.msg import Bool, Float64, UInt32
 from npfield_ros1.config import ConfigError
 from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import msg_from_grid, obstacle_msg, quaternion_from_yaw
-from npfield_ros1.ros.node import Rejections, run, shutting_down
+from npfield_ros1.ros.node import Rejections, diagnostics, run, shutting_down
 from npfield_ros1.sim.mapping import GlobalMapConfig, LocalGridConfig, cartographer_grid, local_grid, rtabmap_grid
 from npfield_ros1.sim.world import SimWorld, WorldConfig
 
@@ -126,6 +130,8 @@ class SimNode:
         self._published_map = False
         rospy.Subscriber("husky_velocity_controller/cmd_vel", Twist, self.on_cmd, queue_size=1)
         self._t_sim = rospy.get_time()  # clock time the world has been stepped to
+        self.skipped, self.last_skip = 0.0, None  # s of clock not replayed, wall time of the last skip
+        self.diag, self.diag_timer = diagnostics(rospy.get_name(), "simulator", self.on_diagnostics)
         self.timer = rospy.Timer(rospy.Duration(1.0 / w.physics_rate), self.on_tick)
 
     def on_cmd(self, msg: Twist):
@@ -142,6 +148,8 @@ class SimNode:
         # stall beyond MAX_CATCH_UP (a suspended process) is skipped, not replayed.
         dt = 1.0 / self.cfg.world.physics_rate
         if now - self._t_sim > MAX_CATCH_UP:
+            self.skipped += now - self._t_sim - MAX_CATCH_UP
+            self.last_skip = time.monotonic()
             self._t_sim = now - MAX_CATCH_UP
         with self.lock:
             while self._t_sim + dt <= now + 1e-9:
@@ -153,6 +161,26 @@ class SimNode:
         except (rospy.ROSException, ValueError):
             if not shutting_down():  # a topic closed by the shutdown is not an error
                 raise
+
+    def on_diagnostics(self, stat):
+        w = self.world
+        with self.lock:
+            t, collided, collisions, clearance = w.t, w.collided, w.collisions, w.clearance
+        recent_skip = self.last_skip is not None and time.monotonic() - self.last_skip < 5.0
+        if collided:
+            stat.summary(DiagnosticStatus.WARN, "the robot is touching a wall or a walker")
+        elif recent_skip:
+            stat.summary(DiagnosticStatus.WARN, "the clock stalled over %.1f s: %.2f s of simulated time skipped"
+                         % (MAX_CATCH_UP, self.skipped))
+        else:
+            stat.summary(DiagnosticStatus.OK, "simulating (%s map)" % self.cfg.map_source)
+        stat.add("simulated time [s]", "%.2f" % t)
+        stat.add("walkers", str(len(w.walkers)))
+        stat.add("contacts since the start", str(collisions))
+        stat.add("clearance [m]", "%.2f" % clearance)
+        stat.add("skipped clock [s]", "%.2f" % self.skipped)
+        stat.add("rejected commands", str(self.reject.count))
+        return stat
 
     def publish(self, stamp):
         cfg, w = self.cfg, self.world

@@ -3,5 +3,6 @@ obstacles, with exact footprint collision checks. The ROS simulator nodes and th
 benchmarks build on it."""
 
 from npfield_ros1.sim.closed_loop import EpisodeResult, run_episode
+from npfield_ros1.sim.errors import SimError
 
-__all__ = ["EpisodeResult", "run_episode"]
+__all__ = ["EpisodeResult", "SimError", "run_episode"]

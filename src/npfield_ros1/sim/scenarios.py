@@ -7,6 +7,7 @@ import numpy as np
 from npfield_ros1.geometry import MovingObstacle
 from npfield_ros1.maps import GridMap, city_map, office_map
 from npfield_ros1.potential import occupancy_mask, sdf_cells
+from npfield_ros1.sim.errors import SimError
 
 SCENARIOS = ("corridor_crossing", "head_on", "wall_detour", "office", "city")
 
@@ -26,7 +27,7 @@ def _free_far_pair(grid: GridMap, rng, min_dist=6.0, clearance=0.7):
     # Both ends in the largest region the robot's circle can reach (Theta*'s inflation).
     labels, n = ndimage.label(sdf_m > 0.33)
     if n == 0:
-        raise RuntimeError("no free space for the robot in this map")
+        raise SimError("no free space for the robot in this map")
     biggest = np.argmax(np.bincount(labels.ravel())[1:]) + 1
     rr, cc = np.nonzero((labels == biggest) & (sdf_m > clearance))
     for _ in range(500):
@@ -35,7 +36,7 @@ def _free_far_pair(grid: GridMap, rng, min_dist=6.0, clearance=0.7):
         b = np.array([(cc[j] + 0.5) * 0.1, (rr[j] + 0.5) * 0.1])
         if np.hypot(*(a - b)) >= min_dist:
             return a, b
-    raise RuntimeError("no free start/goal pair in this map")
+    raise SimError("no free start/goal pair in this map")
 
 
 def make_scenario(name: str, seed: int):
@@ -77,4 +78,4 @@ def make_scenario(name: str, seed: int):
             walkers.append(MovingObstacle(back[0], back[1], th, 0.3 * math.cos(th), 0.3 * math.sin(th)))
         heading = math.atan2(*(b - a)[::-1])
         return grid, (a[0], a[1], heading), (b[0], b[1]), walkers
-    raise ValueError("unknown scenario %r (known: %s)" % (name, ", ".join(SCENARIOS)))
+    raise SimError("unknown scenario %r (known: %s)" % (name, ", ".join(SCENARIOS)))

@@ -31,10 +31,7 @@ from scipy.spatial import cKDTree
 
 from npfield_ros1.config import ConfigError
 from npfield_ros1.maps import GridMap
-
-
-class TrackingError(ValueError):
-    """Bad input to the tracker (the message names what)."""
+from npfield_ros1.tracking.errors import TrackingError
 
 
 @dataclass
@@ -167,7 +164,15 @@ class ObstacleTracker:
 
     # -- inputs -------------------------------------------------------------------------
     def set_static_map(self, grid: GridMap) -> None:
-        """The map whose cells explain laser returns (re-set whenever a new map arrives)."""
+        """The map whose cells explain laser returns (re-set whenever a new map arrives).
+        A map too coarse to explain any return is refused (TrackingError) and the previous
+        one kept: a return counts as static within ``static_margin`` of a static cell's
+        centre plus half a cell, so with cells over twice the margin even returns inside an
+        occupied cell would be walkers (a map at a wrong resolution tracked its own walls)."""
+        if grid.resolution >= 2.0 * self.cfg.static_margin:
+            raise TrackingError("tracker: static map %r has %g m cells, not finer than twice static_margin (%g m): "
+                                "it could not explain the laser's returns" % (grid.name, grid.resolution,
+                                                                              2.0 * self.cfg.static_margin))
         data = grid.data
         static = data >= self.cfg.occupied_threshold
         if self.cfg.unknown_is_static:

@@ -2,6 +2,7 @@
 interruption, with every output written."""
 
 import csv
+import dataclasses
 import json
 
 import numpy as np
@@ -23,9 +24,10 @@ def _room(path):
 @pytest.fixture(scope="module")
 def scenes(tmp_path_factory):
     room = _room(tmp_path_factory.mktemp("maps") / "room.map")
-    walker = WalkerConfig(waypoints=[[4.5, 0.6], [4.5, 3.4]], speed=0.3, mode="once", start_delay=4.0)
-    return [Scene("t-000", "t", 0, room, [1.0, 2.0, 0.0], [6.0, 2.0, 0.0], [], max_time=25.0),
-            Scene("t-001", "t", 0, room, [1.0, 2.0, 0.0], [6.0, 2.0, 0.0], [walker], max_time=25.0)]
+    # The walker crosses the route about when the robot gets there (~6 s).
+    walker = WalkerConfig(waypoints=[[3.5, 0.6], [3.5, 3.4]], speed=0.3, mode="once", start_delay=1.5)
+    return [Scene("t-000", "t", 0, room, [1.0, 2.0, 0.0], [4.5, 2.0, 0.0], [], max_time=15.0),
+            Scene("t-001", "t", 0, room, [1.0, 2.0, 0.0], [4.5, 2.0, 0.0], [walker], max_time=15.0)]
 
 
 def test_benchmark_end_to_end_and_resume(scenes, tmp_path):
@@ -62,8 +64,9 @@ def test_same_seed_same_run(scenes, tmp_path):
     """With compute time ignored and true states, a run is deterministic (MPPI samples
     with a seeded torch generator)."""
     cfg = BenchConfig(jobs=1, threads=1, perception="truth", latency="ignore")
-    a = run_benchmark(scenes[1:], ["npfield_ros1/MPPI"], tmp_path / "a", cfg, progress=False)
-    b = run_benchmark(scenes[1:], ["npfield_ros1/MPPI"], tmp_path / "b", cfg, progress=False)
+    short = [dataclasses.replace(scenes[1], max_time=8.0)]  # the walker's crossing included
+    a = run_benchmark(short, ["npfield_ros1/MPPI"], tmp_path / "a", cfg, progress=False)
+    b = run_benchmark(short, ["npfield_ros1/MPPI"], tmp_path / "b", cfg, progress=False)
     ta = json.loads((tmp_path / "a" / "runs" / "npfield_ros1__MPPI" / "t-001.json").read_text())["trajectory"]
     tb = json.loads((tmp_path / "b" / "runs" / "npfield_ros1__MPPI" / "t-001.json").read_text())["trajectory"]
     assert np.array_equal(ta, tb)

@@ -332,3 +332,42 @@ def test_dynamic_layer_drops_old_tracks():
     assert (cm.master.costs == LETHAL_OBSTACLE).sum() > 50
     cm.update((0.0, 0.0, 0.0), 1.0)  # no new tracks for 1 s > max_age
     assert (cm.master.costs == LETHAL_OBSTACLE).sum() == 0
+
+
+def test_observations_start_over_when_the_clock_goes_back_and_stay_bounded():
+    cm = _local()
+    lay = cm.layer("obstacles")
+    a = np.array([0.0])
+    lay.add_scan("laser", 100.0, (0.0, 0.0, 0.0), a, np.array([2.0]), 0.05, 10.0)
+    lay.add_scan("laser", 99.9, (0.0, 0.0, 0.0), a, np.array([1.0]), 0.05, 10.0)  # late: the newest stays
+    assert [o.stamp for o in lay.buffers["laser"]] == [100.0]
+    lay.add_scan("laser", 70.0, (0.0, 0.0, 0.0), a, np.array([1.5]), 0.05, 10.0)  # a rosbag loop
+    assert [o.stamp for o in lay.buffers["laser"]] == [70.0] and lay.last_seen["laser"] == 70.0
+    lay.add_scan("laser", 70.1, (0.0, 0.0, 0.0), a, np.array([1.5]), 0.05, 10.0)
+    assert [o.stamp for o in lay.buffers["laser"]] == [70.1]
+    # Under a persistence window, a driver that stamps every scan 0 keeps at most MAX_KEPT.
+    from npfield_ros1.costmap.layers.obstacle import MAX_KEPT
+
+    lay.cfg.sources["laser"].observation_persistence = 1.0
+    for _ in range(MAX_KEPT + 50):
+        lay.add_scan("laser", 0.0, (0.0, 0.0, 0.0), a, np.array([2.0]), 0.05, 10.0)
+    assert len(lay.buffers["laser"]) == MAX_KEPT
+
+
+def test_footprint_closed_ring_accepted_and_a_bad_one_named():
+    ring = FP + [FP[0]]  # first vertex repeated
+    np.testing.assert_allclose(sorted(map(tuple, _local(footprint=ring).footprint)),
+                               sorted(map(tuple, _local().footprint)))
+    with pytest.raises(ConfigError, match=r"local_costmap\.footprint: polygon is self-intersecting"):
+        _local(footprint=[[-0.5, -0.33], [0.5, 0.33], [-0.5, 0.33], [0.5, -0.33]])
+
+
+def test_a_static_map_the_costmap_cannot_take_changes_nothing():
+    d = {"global_frame": "map", "resolution": 0.05, "footprint": FP,
+         "plugins": [{"name": "static", "type": "costmap_2d::StaticLayer"}]}
+    cm = LayeredCostmap(d)
+    s = cm.layer("static")
+    s.set_map(GridMap(np.zeros((20, 30), np.int8), 0.05))
+    with pytest.raises(CostmapError, match="outside 1"):
+        s.set_map(GridMap(np.zeros((7100, 7100), np.int8), 0.05))  # over the costmap's 5e7 cells
+    assert s.map.shape == (20, 30) and cm.master.shape == (20, 30) and s.maps_received == 1

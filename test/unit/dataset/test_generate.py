@@ -5,7 +5,6 @@ import pytest
 
 from npfield_ros1.dataset import DatasetConfig, DatasetError, PotentialDataset, generate
 from npfield_ros1.dataset.export import ROW_DTYPE, export
-from npfield_ros1.dataset.sampling import obstacle_cells, obstacle_cells_batch
 from npfield_ros1.dataset.show import show
 from npfield_ros1.geometry import points_in_polygon, rectangle_polygon
 
@@ -197,43 +196,9 @@ def test_export_rows_and_show(dataset, tmp_path):
     assert np.isnan(static["obs_x"]).all() and (static["direction"] == -1).all()
     m = export(ds.root, tmp_path / "t.csv", split="test", limit=1)
     lines = (tmp_path / "t.csv").read_text().splitlines()
-    assert lines[0].startswith("submap_id,x,y,theta,obs_x") and len(lines) == m + 1
+    assert lines[0].startswith("submap_id,x,y,theta,obs_x,obs_y,obs_theta,obs_speed,") and len(lines) == m + 1
     png = show(ds.root, tmp_path / "s.png", submap=1, footprint=1)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(DatasetError, match="format"):
         export(ds.root, tmp_path / "t.parquet")
     assert not (tmp_path / "t.parquet").exists()
-
-
-def test_obstacle_cells_outside_window_is_empty():
-    cfg = DatasetConfig()
-    rr, cc = obstacle_cells((-5.0, -5.0, 0.0), cfg, (50, 50))
-    assert len(rr) == 0
-
-
-def test_obstacle_cells_batch_equals_per_pose():
-    """The horizon's poses in one call (union bounding box, each pose limited to its own)
-    give each pose's cells exactly, including poses partly or wholly outside the window."""
-    cfg = DatasetConfig()
-    rng = np.random.default_rng(4)
-    for _ in range(20):
-        start = rng.uniform(-1.0, 6.0, 2)
-        th = rng.uniform(-math.pi, math.pi)
-        k = np.arange(11)[:, None]
-        poses = np.column_stack([start + 0.3 * k * [math.cos(th), math.sin(th)], np.full(11, th)])
-        kk, rr, cc = obstacle_cells_batch(poses, cfg, (50, 50))
-        for i, (x, y, t) in enumerate(poses):
-            # Brute force over every cell of the window: no bounding boxes at all.
-            r_all, c_all = np.mgrid[0:50, 0:50]
-            dx, dy = (c_all + 0.5) * cfg.resolution - x, (r_all + 0.5) * cfg.resolution - y
-            c, s = math.cos(t), math.sin(t)
-            inside = points_in_polygon(np.stack([c * dx + s * dy, -s * dx + c * dy], -1),
-                                       rectangle_polygon(cfg.obstacle.length, cfg.obstacle.width))
-            want_r, want_c = np.nonzero(inside)
-            np.testing.assert_array_equal(rr[kk == i], want_r)
-            np.testing.assert_array_equal(cc[kk == i], want_c)
-            got_r, got_c = obstacle_cells((x, y, t), cfg, (50, 50))
-            np.testing.assert_array_equal(got_r, want_r)
-            np.testing.assert_array_equal(got_c, want_c)
-    kk, rr, cc = obstacle_cells_batch([(-5.0, -5.0, 0.0), (2.5, 2.5, 0.3)], cfg, (50, 50))
-    assert set(kk.tolist()) == {1} and len(rr) > 10

@@ -110,3 +110,8 @@ def test_resample_refuses_a_result_beyond_the_cell_limit():
     with pytest.raises(MapError, match=r"office.yaml: .*over the limit"):
         resample(huge, 0.1)
     assert resample(GridMap(np.zeros((120, 120), np.int8), 0.05), 0.1).shape == (60, 60)
+    # A caller's own, smaller limit (a node's), also at the same resolution.
+    with pytest.raises(MapError, match=r"m: .*60 x 60 cells, over the limit of 1000"):
+        resample(GridMap(np.zeros((120, 120), np.int8), 0.05, name="m"), 0.1, max_cells=1000)
+    with pytest.raises(MapError, match="over the limit of 1000"):
+        resample(GridMap(np.zeros((40, 40), np.int8), 0.1), 0.1, max_cells=1000)

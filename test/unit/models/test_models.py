@@ -33,6 +33,7 @@ def tiny_data(tmp_path_factory):
     fp.write_text(yaml.safe_dump({"footprints": {"husky_folded": FOLDED, "husky_arm": ARM}}))
     cfg = DatasetConfig.from_yaml(_write(tmp / "d.yaml", {
         "seed": 3, "num_submaps": 8, "stress_submaps": 2, "workers": 1, "footprints_file": str(fp),
+        "obstacle_speeds": {"values": [0.0, 0.3], "weights": [0.3, 0.3], "uniform": [0.0, 1.5]},
         "sources": [{"kind": "office", "count": 1, "size_m": 10.0}, {"kind": "city", "count": 1, "size_m": 10.0}]}))
     generate(cfg, tmp / "data", progress=False)
     recipe = {"common": {"steps": 12, "batch_frames": 4, "queries_per_frame": 16, "val_every": 6, "val_frames": 4,
@@ -110,6 +111,10 @@ def test_query_jacobian_equals_autograd(variant, legacy):
         over["encoder"] = dict(over["encoder"], sdf_input=False, probe_x=[0.0], probe_y=[0.0])
     torch.manual_seed(0)
     m = build_model(variant, from_dict(REG[variant][1], over))
+    with torch.no_grad():  # the speed inputs' weights start at zero: give them values to differentiate
+        for name, p in m.named_parameters():
+            if "speed" in name:
+                p.normal_(0.0, 0.5)
     grid = torch.zeros(2, 50, 50, dtype=torch.int8)
     grid[:, 10:20, 5:8] = 100
     grid[1, 30:45, 30:33] = 100
@@ -117,7 +122,7 @@ def test_query_jacobian_equals_autograd(variant, legacy):
         enc = {k: v.double() for k, v in m.encode(grid, torch.ones(2, 50, 50)).items()}
     m = m.double()
     poses = torch.rand(2, 7, 3, dtype=torch.float64) * torch.tensor([5.4, 5.4, 7.0]) - torch.tensor([0.2, 0.2, 3.5])
-    obs = torch.tensor([[1.0, 2.0, 0.3], [3.0, 4.0, -2.0]], dtype=torch.float64)
+    obs = torch.tensor([[1.0, 2.0, 0.3, 1.2], [3.0, 4.0, -2.0, 0.0]], dtype=torch.float64)  # x, y, heading, speed
     with torch.no_grad():
         y, jac = m.query_jacobian(enc, poses, obs)
     full = jacobian(lambda p: m.query(enc, p, obs), poses)  # (2, 7, H, 2, 7, 3)
@@ -212,6 +217,15 @@ def test_training_is_seeded_and_resumable(tiny_data, tmp_path):
     assert any("resuming" in line and "step 6" in line for line in logs)
     st = read_checkpoint(tmp_path / "a.pt")["train_state"]
     assert st["step"] == 12 and len(st["history"]) == 2
+    # Each run that wrote the weights is recorded, with its config and step range, and the
+    # record survives stripping the training state (what ships).
+    from npfield_ros1.models.train import strip_train_state
+
+    strip_train_state(tmp_path / "a.pt")
+    blob = read_checkpoint(tmp_path / "a.pt")
+    assert "train_state" not in blob
+    assert [r["steps"] for r in blob["history"]] == [[0, 6], [6, 12]]
+    assert blob["history"][1]["resumed"] and blob["history"][1]["train_config"]["steps"] == 12
     gcfg, gover = load_train_config(recipe, "gpt")
     with pytest.raises(ModelError, match="not a resumable gpt checkpoint"):
         train("gpt", data, tmp_path / "a.pt", gcfg, gover, progress=False)

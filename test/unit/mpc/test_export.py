@@ -5,6 +5,7 @@ import casadi as ca
 import pytest
 
 from npfield_ros1.models.checkpoint import load_model
+from npfield_ros1.mpc import MPCError
 from npfield_ros1.mpc.export import export_dynamic_mlp, replan_inputs
 
 from helpers import FOLDED, REPO
@@ -16,7 +17,7 @@ def _check_export(model):
     npf = NeuralPotential(model, threads=1)
     grid = np.zeros((50, 50), np.int8)
     grid[10:40, 32:35] = 100
-    obstacle = [1.2, 3.5, -0.7]
+    obstacle = [1.2, 3.5, -0.7] + ([1.1] if model.cfg.speed_input else [])  # a walker at 1.1 m/s
     ctx_t = npf.encode(grid, FOLDED, [obstacle])
     f = export_dynamic_mlp(model)
     ctx, fmap, sdf = replan_inputs(model, ctx_t.enc, obstacle)
@@ -47,12 +48,17 @@ def test_export_matches_torch_for_both_architectures(legacy):
     if legacy:
         enc.update(sdf_input=False, probe_x=[0.0], probe_y=[0.0])
     torch.manual_seed(1)
-    _check_export(build_model("dynamic_mlp", from_dict(DynamicMLPConfig, {"encoder": enc, "hidden": 32, "head_hidden": 8})))
+    model = build_model("dynamic_mlp", from_dict(DynamicMLPConfig, {"encoder": enc, "hidden": 32, "head_hidden": 8}))
+    with torch.no_grad():  # the speed inputs' weights start at zero: give them values to export
+        for name, p in model.named_parameters():
+            if "speed" in name:
+                p.normal_(0.0, 0.5)
+    _check_export(model)
 
 
 def test_export_rejects_other_variants():
     from npfield_ros1.config import from_dict
     from npfield_ros1.models import GPTConfig, build_model
 
-    with pytest.raises(TypeError, match="DynamicMLP only"):
+    with pytest.raises(MPCError, match="DynamicMLP only"):
         export_dynamic_mlp(build_model("gpt", from_dict(GPTConfig, {"d_model": 16, "n_layer": 1, "n_head": 2})))

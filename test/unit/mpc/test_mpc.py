@@ -58,27 +58,28 @@ def test_reaches_goal_in_free_space():
 
 
 def test_bends_around_static_wall():
-    data = np.zeros((60, 100), np.int8)
-    data[0:38, 48:52] = 100
-    r = _episode("npfield_ros1/NPFieldDynamicMLP", GridMap(data, 0.1), (1.0, 1.0, 0.0), (9.0, 1.0), [])
+    data = np.zeros((60, 70), np.int8)
+    data[0:30, 33:37] = 100  # a wall up to y = 3.0 m between start and goal
+    r = _episode("npfield_ros1/NPFieldDynamicMLP", GridMap(data, 0.1), (1.0, 1.0, 0.0), (6.0, 1.0), [])
     assert r.success, r.message
     assert r.min_clearance_static > 0
-    assert r.trajectory[:, 2].max() > 3.8  # went over the wall's end
+    assert r.trajectory[:, 2].max() > 3.0  # went over the wall's end
 
 
 def test_keeps_clearance_with_crossing_obstacle():
-    data = np.zeros((60, 120), np.int8)
+    data = np.zeros((60, 80), np.int8)
     data[0, :] = data[-1, :] = 100
-    walker = MovingObstacle(6.0, 3.0 - 0.3 * 12.5, math.pi / 2, 0.0, 0.3)
-    r = _episode("npfield_ros1/NPFieldDynamicMLP", GridMap(data, 0.1), (1.0, 3.0, 0.0), (11.0, 3.0), [walker])
+    # A walker crosses the corridor where the robot will be after ~8 s.
+    walker = MovingObstacle(4.0, 3.0 - 0.3 * 8.0, math.pi / 2, 0.0, 0.3)
+    r = _episode("npfield_ros1/NPFieldDynamicMLP", GridMap(data, 0.1), (1.0, 3.0, 0.0), (7.0, 3.0), [walker])
     assert r.success, r.message
-    assert r.min_clearance_obstacles > 0.0
+    assert 0.0 < r.min_clearance_obstacles < 1.0  # kept clear of a walker that did come close
 
 
 def test_head_on_walker_passed_on_one_kept_side():
-    data = np.zeros((60, 120), np.int8)
+    data = np.zeros((60, 80), np.int8)
     data[0, :] = data[-1, :] = 100
-    walker = MovingObstacle(11.5, 3.0, math.pi, -0.3, 0.0)
+    walker = MovingObstacle(7.5, 3.0, math.pi, -0.3, 0.0)
     p = create_planner("npfield_ros1/NPFieldDynamicMLP", {})
     statuses = []
     inner = p.compute_velocity_commands
@@ -89,7 +90,7 @@ def test_head_on_walker_passed_on_one_kept_side():
         return cmd, info
 
     p.compute_velocity_commands = record
-    r = run_episode(p, GridMap(data, 0.1), (1.0, 3.0, 0.0), (11.0, 3.0), [walker], FOLDED, max_time=60)
+    r = run_episode(p, GridMap(data, 0.1), (1.0, 3.0, 0.0), (7.0, 3.0), [walker], FOLDED, max_time=60)
     assert r.success and r.min_clearance_obstacles > 0.0, r.message
     sides = {s.split("_")[-1] for s in statuses if "detour" in s}
     assert len(sides) == 1, sides  # the side chosen first is kept: no flip-flopping
@@ -154,8 +155,17 @@ def test_safety_check_rejects_plan_through_wall(potential):
     grid = GridMap(data, 0.1)
     # Ignore the potential so that the optimiser happily tracks a path through the wall.
     mpc = NPFieldMPC(MPCConfig(w_obstacle=0.0, speed=0.5), potential, FOLDED)
+    solves = []
+    solve = mpc.sqp.solve
+    mpc.sqp.solve = lambda *a, **k: solves.append(solve(*a, **k)) or solves[-1]
     u, X, info = mpc.step([2.8, 3.0, 0.0, 0.5], [[2.8, 3.0], [9.0, 3.0]], grid)
     assert info["status"].startswith("unsafe_plan:") and not info["ok"]
+    # info describes the executed plan, not the optimised one through the wall.
+    ctx, window, _ = mpc.last_view
+    local = window.to_local(X[1:, :3])
+    np.testing.assert_allclose(info["potential"], ctx.stage_potential(local)[0], atol=1e-6)
+    X_opt, vals_opt = solves[0].X, solves[0].potential
+    assert np.abs(X_opt - X).max() > 0.1 and np.abs(np.asarray(info["potential"]) - vals_opt).max() > 1e-3
     # What is executed instead keeps clear of the cells' squares (the simulator's rule).
     from npfield_ros1.geometry import transform_points
     from npfield_ros1.potential import StaticContact
@@ -165,6 +175,7 @@ def test_safety_check_rejects_plan_through_wall(potential):
 
 
 def test_bad_mpc_input(potential):
+    from npfield_ros1.config import ConfigError
     from npfield_ros1.mpc import MPCError
 
     mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
@@ -173,7 +184,7 @@ def test_bad_mpc_input(potential):
         mpc.step([0.0, float("nan"), 0.0, 0.0], [[0, 0], [1, 1]], grid)
     with pytest.raises(MPCError, match="horizon"):
         NPFieldMPC(MPCConfig(horizon=8), potential, FOLDED)
-    with pytest.raises(Exception, match="mode"):
+    with pytest.raises(ConfigError, match="mode"):
         MPCConfig(mode="fast")
 
 
@@ -192,7 +203,7 @@ def test_walker_term_keeps_the_plan_out_of_a_predicted_walker_whatever_the_model
         solve = mpc.sqp.solve
         mpc.sqp.solve = lambda *a, **k: solved.append(solve(*a, **k)) or solved[-1]
         mpc.step([1.0, 3.0, 0.0, 0.4], [[1.0, 3.0], [11.0, 3.0]], grid, walker)
-        X = solved[0][1]
+        X = solved[0].X
         discs = (walker.predicted_poses(0.5 * np.arange(1, 11))[..., :2], np.array([0.9]))  # the default disc
         inside[w] = float(mpc.sqp.walker_penetration(X, discs)[0].sum())
     assert inside[0.0] > 0.5 and inside[10.0] < 0.5 * inside[0.0], inside  # the term at least halves it

@@ -69,7 +69,8 @@ def test_a_walker_heading_at_the_stopped_robot_is_evaded_not_waited_for(mpc):
     U = np.zeros((10, 2))
     X = mpc.exec.rollout(x0, U)
     verdict = mpc.safety.check(X, walker)
-    U, X, u0, v_lo, plan, status, _ = mpc._fallback(x0, U, X, verdict, "unsafe_plan", 0.0, 0.0, walker)
+    fb = mpc._fallback(x0, U, X, verdict, "unsafe_plan", 0.0, 0.0, walker)
+    X, status = fb.X, fb.status
     assert status.startswith("unsafe_plan:evade_"), status
     assert mpc.safety.check(X, walker).safe  # the escape keeps clear of the predicted walker
     assert np.hypot(*(X[-1, :2] - x0[:2])) > 0.5
@@ -83,8 +84,8 @@ def test_braking_is_kept_when_no_walker_threatens(mpc):
     U = np.tile([0.5, 0.0], (10, 1))
     X = mpc.exec.rollout(x0, U)
     verdict = mpc.safety.check(X, ObstacleSet())
-    _, Xb, u0, v_lo, plan, status, _ = mpc._fallback(x0, U, X, verdict, "solver_failed", 0.0, 0.0, ObstacleSet())
-    assert status == "solver_failed:braking" and u0[0] < 0 and v_lo is None
+    fb = mpc._fallback(x0, U, X, verdict, "solver_failed", 0.0, 0.0, ObstacleSet())
+    assert fb.status == "solver_failed:braking" and fb.u0[0] < 0 and fb.v_lo is None
 
 
 def test_an_unavoidable_walker_is_met_as_late_as_possible(mpc):
@@ -96,7 +97,8 @@ def test_an_unavoidable_walker_is_met_as_late_as_possible(mpc):
     braking = mpc.safety.check(mpc.exec.rollout(x0, mpc.exec.braking(x0), n_plan=0), walker)
     U = np.zeros((10, 2))
     X = mpc.exec.rollout(x0, U)
-    _, X, _, _, _, status, _ = mpc._fallback(x0, U, X, mpc.safety.check(X, walker), "unsafe_plan", 0.0, 0.0, walker)
+    fb = mpc._fallback(x0, U, X, mpc.safety.check(X, walker), "unsafe_plan", 0.0, 0.0, walker)
+    X, status = fb.X, fb.status
     chosen = mpc.safety.check(X, walker)
     assert not chosen.safe and status.startswith("unsafe_plan:evade_")
     assert (chosen.first_obstacle, chosen.min_obstacle_distance) >= (braking.first_obstacle, braking.min_obstacle_distance)

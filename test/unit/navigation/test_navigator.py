@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from npfield_ros1.config import ConfigError
 from npfield_ros1.maps import GridMap
 from npfield_ros1.navigation import (ABORTED, CONTROLLING, IDLE, PLANNING, RECOVERING, SUCCEEDED, NavigationError,
                                      Navigator, NavigatorConfig, disc_free, footprint_free, goal_problem, overlay)
@@ -177,11 +178,11 @@ def test_missing_and_bad_input_stop_the_robot():
 
 
 def test_config_and_goal_errors():
-    with pytest.raises(NavigationError, match="recovery_behaviors"):
+    with pytest.raises(ConfigError, match="recovery_behaviors"):
         NavigatorConfig(recovery_behaviors=["dance"])
-    with pytest.raises(NavigationError, match="controller_frequency"):
+    with pytest.raises(ConfigError, match="controller_frequency"):
         NavigatorConfig(controller_frequency=0.0)
-    with pytest.raises(NavigationError, match="planner_patience"):
+    with pytest.raises(ConfigError, match="planner_patience"):
         NavigatorConfig(planner_patience=math.inf)
     nav = Navigator(NavigatorConfig(), theta_star(), FailingPlanner())
     with pytest.raises(NavigationError, match="goal"):

@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from npfield_ros1.config import ConfigError
 from npfield_ros1.maps import GridMap
 from npfield_ros1.planners import PlannerError, create_planner, known_planners
 
@@ -67,7 +68,7 @@ def test_detour_around_wall_keeps_half_width_clearance():
     for a, b in zip(r.path[:-1], r.path[1:]):
         for t in np.linspace(0, 1, 200):
             x, y = a + t * (b - a)
-            assert not blocked[int(y / 0.1), int(x / 0.1)] or (x, y) == tuple(r.path[0])
+            assert not blocked[int(y / 0.1), int(x / 0.1)]
     # The path stays within the map.
     assert (r.path >= 0).all() and (r.path[:, 0] <= 8.0).all() and (r.path[:, 1] <= 6.0).all()
 
@@ -89,18 +90,20 @@ def test_registry_errors():
     assert {"npfield_ros1/ThetaStar", "npfield_ros1/MPPI", "npfield_ros1/CIAOStar"} <= set(known_planners())
     with pytest.raises(PlannerError, match=r"unknown planner 'npfield_ros1/DWA' \(known: .*npfield_ros1/ThetaStar"):
         create_planner("npfield_ros1/DWA")
-    with pytest.raises(Exception, match="unknown field"):
+    with pytest.raises(ConfigError, match="unknown field"):
         create_planner("npfield_ros1/ThetaStar", {"robot_widht": 0.5})
 
 
-def test_package_planners_yaml_builds_every_plugin_config():
+def test_package_planners_yaml_builds_every_plugin_config(tmp_path):
     from npfield_ros1.planners import planner_config
     from npfield_ros1.planners.local_common import plugin_config
 
     from helpers import REPO
 
     path = REPO / "config" / "planners.yaml"
-    assert _planner(**planner_config("npfield_ros1/ThetaStar", path)).cfg.robot_width == 0.66
+    section = planner_config("npfield_ros1/ThetaStar", path)
+    cfg = _planner(**section).cfg
+    assert section and all(getattr(cfg, k) == v for k, v in section.items())  # every key of the file applied
     from npfield_ros1.mpc import MPCConfig
     from npfield_ros1.mpc.ciao import CIAOConfig
     from npfield_ros1.mppi import MPPIConfig
@@ -113,5 +116,8 @@ def test_package_planners_yaml_builds_every_plugin_config():
                                   ("npfield_ros1/CIAOStar", CIAOPlannerConfig, "ciao", CIAOConfig)]:
         cfg = plugin_config(planner_config(name, path), cls, key, inner, name)
         assert isinstance(getattr(cfg, key), inner)
-    with pytest.raises(PlannerError, match="no section"):
+    with pytest.raises(PlannerError, match="unknown planner 'npfield_ros1/DWA'"):
         planner_config("npfield_ros1/DWA", path)
+    (tmp_path / "p.yaml").write_text("npfield_ros1/ThetaStar: {}\n")
+    with pytest.raises(PlannerError, match="p.yaml: no section for planner 'npfield_ros1/MPPI'"):
+        planner_config("npfield_ros1/MPPI", tmp_path / "p.yaml")

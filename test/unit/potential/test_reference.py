@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from npfield_ros1.geometry import validate_polygon
+from npfield_ros1.config import ConfigError
+from npfield_ros1.geometry import GeometryError, validate_polygon
 from npfield_ros1.potential import (
     PotentialConfig,
     PotentialError,
@@ -107,7 +108,7 @@ def test_footprint_not_containing_origin_falls_back_to_own_cell():
 
 def test_bad_inputs():
     grid = np.zeros((10, 10), np.int8)
-    with pytest.raises(Exception, match="NaN"):
+    with pytest.raises(GeometryError, match="NaN"):
         footprint_potential(grid, 0.1, FOLDED, (float("nan"), 0.5, 0.0))
     with pytest.raises(PotentialError, match="resolution"):
         footprint_potential(grid, 0.0, FOLDED, (0.5, 0.5, 0.0))
@@ -115,8 +116,8 @@ def test_bad_inputs():
         footprint_potential(np.zeros(5), 0.1, FOLDED, (0.5, 0.5, 0.0))
     with pytest.raises(PotentialError, match="outside the grid"):
         footprint_potential(grid, 0.1, FOLDED, (50.0, 50.0, 0.0))
-    with pytest.raises(Exception, match="self-intersecting"):
+    with pytest.raises(GeometryError, match="self-intersecting"):
         footprint_potential(grid, 0.1, [[0, 0], [1, 1], [1, 0], [0, 1]], (0.5, 0.5, 0.0))
-    with pytest.raises(PotentialError, match="w2"):
+    with pytest.raises(ConfigError, match="w2"):
         PotentialConfig(w2=-1.0)
     assert validate_polygon(FOLDED).shape == (4, 2)

@@ -1,16 +1,10 @@
 """The launch files, loaded by roslaunch's own parser (no master): what each argument
 starts and sets. The footprint files agree with config/footprints.yaml."""
 
-import os
-import shutil
-
 import pytest
 import yaml
 
 from helpers import REPO
-
-needs_ws = pytest.mark.skipif(shutil.which("rospack") is None or "ROS_PACKAGE_PATH" not in os.environ,
-                              reason="the catkin workspace is not sourced (source .ws/devel/setup.bash)")
 
 
 def _polygon_key(poly):
@@ -41,7 +35,6 @@ def _load(name, *args):
     return nodes, {k: p.value for k, p in config.params.items()}
 
 
-@needs_ws
 def test_husky_launch_defaults_publish_to_twist_mux_external_input():
     nodes, params = _load("husky_npfield.launch")
     assert set(nodes) == {"/move_base", "/move_base/global_costmap", "/move_base/local_costmap", "/obstacle_tracker"}
@@ -50,7 +43,6 @@ def test_husky_launch_defaults_publish_to_twist_mux_external_input():
     assert _polygon_key(params["/move_base/local_costmap/footprint"]) == _polygon_key(_footprints()["husky_folded"])
 
 
-@needs_ws
 def test_husky_launch_arguments():
     nodes, params = _load("husky_npfield.launch", "footprint:=outstretched", "shim:=true", "record:=true",
                           "map_source:=rtabmap", "local_planner:=npfield_ros1/NPFieldDynamicMLP", "ns:=husky1",
@@ -65,14 +57,13 @@ def test_husky_launch_arguments():
     assert set(shim.remap_args) == {("cmd_vel", "npfield/cmd_vel"), ("husky_velocity_controller/cmd_vel", "cmd_vel")}
     assert ("map", "rtabmap/grid_map") in nodes["/husky1/obstacle_tracker"].remap_args
     rec = nodes["/husky1/record"]
-    assert (rec.package, rec.type) == ("rosbag", "record") and "--lz4" in rec.args
+    assert (rec.package, rec.type) == ("npfield_ros1", "bag_record") and "--lz4" in rec.args
     assert params["/husky1/move_base/base_local_planner"] == "npfield_ros1/NPFieldDynamicMLP"
     assert params["/husky1/move_base/robot_base_frame"] == "husky1/base_link"
     assert params["/husky1/move_base/local_costmap/global_frame"] == "husky1/odom"
     assert params["/husky1/move_base/global_costmap/global_frame"] == "map"  # the fleet's map is shared
 
 
-@needs_ws
 def test_two_simulated_huskies_under_one_master_keep_apart():
     """What the fleet set-up needs: one sim_navigation.launch per robot, each under its
     namespace with prefixed frames; no node, parameter or frame is shared but the map's."""
@@ -85,8 +76,18 @@ def test_two_simulated_huskies_under_one_master_keep_apart():
     assert b["/husky2/move_base/local_costmap/robot_base_frame"] == "husky2/base_link"
 
 
-@needs_ws
 @pytest.mark.parametrize("name", ["move_base.launch", "sim_navigation.launch", "costmaps.launch", "tracker.launch"])
 def test_every_launch_file_loads_with_its_defaults(name):
     nodes, _ = _load(name)
     assert nodes
+
+
+def test_octomap_file_reaches_both_costmaps_with_the_footprints_band():
+    bands = yaml.safe_load((REPO / "config" / "footprints.yaml").read_text())["height_bands"]
+    _, params = _load("husky_npfield.launch", "octomap_file:=/maps/office.bt", "footprint:=outstretched")
+    for costmap in ("global_costmap", "local_costmap"):
+        assert params["/move_base/%s/static/octomap_file" % costmap] == "/maps/office.bt"
+        assert params["/move_base/%s/footprint_height_band" % costmap] == bands["husky_arm"]
+    _, params = _load("move_base.launch")
+    assert params["/move_base/local_costmap/static/octomap_file"] == ""  # the map topic
+    assert params["/move_base/local_costmap/footprint_height_band"] == bands["husky_folded"]

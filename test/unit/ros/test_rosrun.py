@@ -1,8 +1,6 @@
 """``rosrun npfield_ros1 <node>`` finds exactly one executable per node (rosrun's own
 search: the catkin libexec dirs and the package folder, links followed)."""
 
-import os
-import shutil
 import subprocess
 
 import pytest
@@ -16,8 +14,6 @@ def _run(*cmd):
     return subprocess.run(cmd, capture_output=True, text=True, timeout=30)
 
 
-@pytest.mark.skipif(shutil.which("rospack") is None or "ROS_PACKAGE_PATH" not in os.environ,
-                    reason="the catkin workspace is not sourced (source .ws/devel/setup.bash)")
 @pytest.mark.parametrize("node", NODES)
 def test_rosrun_finds_one_executable(node):
     pkgdir = _run("rospack", "find", "npfield_ros1").stdout.strip()

@@ -110,3 +110,18 @@ def test_reset_forgets_tracks_and_clock_but_keeps_the_static_map():
     trk.reset()
     assert not trk.tracks and trk.t is None and trk.has_map
     trk.update(np.zeros((0, 2)), (0.0, 0.0), 0.0)  # the clock may start over
+
+
+def test_a_static_map_too_coarse_to_explain_returns_is_refused_and_the_old_one_kept():
+    from npfield_ros1.maps import GridMap
+    from npfield_ros1.tracking import TrackingError
+
+    trk = ObstacleTracker(TrackerConfig(static_margin=0.2))
+    data = np.zeros((40, 40), np.int8)
+    data[:, 20] = 100  # a wall at x = 2.0 .. 2.1 m
+    trk.set_static_map(GridMap(data, 0.1))
+    wall = np.column_stack([np.full(8, 2.05), np.linspace(1.0, 1.7, 8)])
+    assert len(trk.dynamic_points(wall)) == 0  # the wall explains its returns
+    with pytest.raises(TrackingError, match="10000 m cells"):
+        trk.set_static_map(GridMap(np.full((120, 120), 100, np.int8), 1e4))  # a wrong resolution
+    assert len(trk.dynamic_points(wall)) == 0  # the previous map is kept

@@ -31,6 +31,13 @@ from npfield_ros1.maps import GridMap
 
 DATA_TYPES = ("LaserScan", "OccupancyGrid")
 SHIFT = 8  # fractional bits of the ray end points given to OpenCV
+# An observation this much older than the newest kept means the clock went back (a rosbag
+# loop, a restarted simulator): the buffer starts over from it instead of keeping the
+# pre-jump observations and dropping every new one as too old.
+CLOCK_RESET = 2.0  # s
+# Observations kept per source at most: stamps that do not advance (a driver stamping 0)
+# must not grow the buffer under a persistence window.
+MAX_KEPT = 100
 
 
 @dataclass
@@ -133,12 +140,14 @@ class ObstacleLayer(Layer):
     def _keep(self, name, obs: Observation):
         src = self.cfg.sources[name]
         buf = self.buffers[name]
+        if buf and obs.stamp < max(o.stamp for o in buf) - CLOCK_RESET:
+            buf.clear()
         buf.append(obs)
         newest = max(o.stamp for o in buf)
         if src.observation_persistence == 0:
             buf[:] = [o for o in buf if o.stamp == newest][-1:]
         else:
-            buf[:] = [o for o in buf if newest - o.stamp <= src.observation_persistence]
+            buf[:] = [o for o in buf if newest - o.stamp <= src.observation_persistence][-MAX_KEPT:]
         self.last_seen[name] = newest
 
     def add_scan(self, name: str, stamp: float, sensor_pose, angles, ranges, range_min: float, range_max: float,

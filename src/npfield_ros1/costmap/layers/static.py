@@ -4,6 +4,11 @@
 origin re-allocates the master; in a rolling window each master cell reads the map cell
 under its centre (the map is given in the costmap's global frame, or with the transform
 from the map frame to it).
+
+The map may instead come from an OctoMap file (``octomap_file``, ``.bt`` / ``.ot``): its
+voxels in the costmap's ``footprint_height_band`` (the active footprint's) projected at the
+costmap's resolution (:mod:`npfield_ros1.maps.octomap`), given to :meth:`StaticLayer.set_map`
+once at construction, as a latched map topic would; the node then subscribes to nothing.
 """
 
 import math
@@ -16,7 +21,8 @@ from npfield_ros1.config import ConfigError
 from npfield_ros1.costmap.costs import FREE_SPACE, LETHAL_OBSTACLE, NO_INFORMATION
 from npfield_ros1.costmap.errors import CostmapError
 from npfield_ros1.costmap.layers.base import Layer, grow
-from npfield_ros1.maps import GridMap
+from npfield_ros1.maps import GridMap, MapError
+from npfield_ros1.maps.octomap import HeightBand, load_octomap
 
 
 @dataclass
@@ -30,10 +36,15 @@ class StaticLayerConfig:
     trinary_costmap: bool = True  # below the lethal threshold is free (else scaled)
     lethal_cost_threshold: int = 100  # map value from which a cell is lethal
     unknown_cost_value: int = -1  # map value meaning unknown
+    octomap_file: str = ""  # an OctoMap (.bt / .ot) as the map instead of map_topic; empty: the topic
+    octomap_frame: str = "map"  # the OctoMap's frame (octomap_server's frame_id default)
+    octomap_resolution: float = 0.0  # m per projected cell; 0: the costmap's resolution
 
     def __post_init__(self):
         if not -1 <= self.unknown_cost_value <= 255:
             raise ConfigError("static.unknown_cost_value must be a map value (-1..255)")
+        if not (self.octomap_resolution >= 0 and math.isfinite(self.octomap_resolution)):
+            raise ConfigError("static.octomap_resolution must be >= 0 (0: the costmap's resolution)")
         self.lethal_cost_threshold = max(0, min(int(self.lethal_cost_threshold), 100))  # costmap_2d clamps it
 
 
@@ -48,6 +59,21 @@ def interpret(values: np.ndarray, cfg: StaticLayerConfig) -> np.ndarray:
     return out.astype(np.uint8)
 
 
+def octomap_grid(name: str, cfg: StaticLayerConfig, costmap_cfg) -> GridMap:
+    """The layer's OctoMap projected over the costmap's footprint_height_band, named after
+    the OctoMap's frame (the map's frame, as a map message's header gives it)."""
+    band = costmap_cfg.footprint_height_band
+    if not band:
+        raise CostmapError("%s: octomap_file %s needs the costmap's footprint_height_band [z_min, z_max]"
+                           % (name, cfg.octomap_file))
+    res = cfg.octomap_resolution or costmap_cfg.resolution
+    try:
+        return load_octomap(cfg.octomap_file).project(HeightBand.parse(band, "footprint_height_band"), res,
+                                                      cfg.octomap_frame)
+    except MapError as exc:
+        raise CostmapError("%s.octomap_file: %s" % (name, exc)) from None
+
+
 class StaticLayer(Layer):
     def __init__(self, name, cfg: StaticLayerConfig, costmap):
         super().__init__(name, cfg, costmap)
@@ -56,19 +82,20 @@ class StaticLayer(Layer):
         self.map_to_global = (0.0, 0.0, 0.0)  # pose of the map frame in the costmap's global frame
         self.dirty = None  # world bounds changed since the last update
         self.maps_received = 0
+        if cfg.octomap_file:
+            self.set_map(octomap_grid("%s.%s" % (costmap.name, name), cfg, costmap.cfg))
 
     def set_map(self, grid: GridMap) -> None:
         """A full map (the map topic)."""
         if self.cfg.first_map_only and self.map is not None:
             return
-        self.map = grid
-        self.costs = interpret(grid.data, self.cfg)
-        self.maps_received += 1
         h, w = grid.shape
         o = grid.origin
-        self.dirty = [o[0], o[1], o[0] + w * grid.resolution, o[1] + h * grid.resolution]
-        if not self.costmap.cfg.rolling_window:
+        if not self.costmap.cfg.rolling_window:  # first: a map the costmap cannot take changes nothing
             self.costmap.resize_to(h, w, grid.resolution, o)
+        self.map, self.costs = grid, interpret(grid.data, self.cfg)
+        self.maps_received += 1
+        self.dirty = [o[0], o[1], o[0] + w * grid.resolution, o[1] + h * grid.resolution]
 
     def apply_update(self, x: int, y: int, width: int, height: int, data) -> None:
         """A map_msgs/OccupancyGridUpdate patch (cells, row-major)."""
