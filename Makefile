@@ -120,8 +120,9 @@ train-%:
 # The speed stage of config/train.yaml: DynamicMLP and GPT side by side, one core each, grown from
 # the weights in INIT (a folder with dynamic_mlp.pt and gpt.pt from before the speed input) on
 # data/npfield (config/dataset.yaml, speeds sampled); the results replace models/, then metrics.
-INIT ?= $(ROOT)/models
+INIT ?=
 finetune-speed: setup
+	@test -n "$(INIT)" || { echo "finetune-speed: set INIT=DIR (the pre-speed dynamic_mlp.pt and gpt.pt)"; exit 2; }
 	$(MAKE) -j2 finetune-speed-dynamic_mlp finetune-speed-gpt
 	$(RUN) python benchmarks/bench_models.py
 

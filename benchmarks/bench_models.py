@@ -2,9 +2,9 @@
 """Benchmark: accuracy and CPU latency of the shipped models (and the paper-sized GPT's latency).
 
 Accuracy: ``npfield evaluate`` on the test split and the reversal stress set (fixed 500
-queries per frame, seed 0). Latency (2 threads): ``encode`` of one sub-map with one
-obstacle, and ``potential`` + Jacobian of N = 10 poses over the horizon (the MPC calls
-``stage_potential``, also reported). Writes benchmarks/results/models.json and
+queries per frame, seed 0), overall and per walker-speed bin. Latency (2 threads):
+``encode`` of one sub-map with one obstacle (1.2 m/s), and ``potential`` + Jacobian of
+N = 10 poses over the horizon (the MPC calls ``stage_potential``, also reported). Writes benchmarks/results/models.json and
 models/<variant>.metrics.json.
 """
 
@@ -26,7 +26,7 @@ def latency(npf, reps=200):
     fp = load_footprints(REPO / "config" / "footprints.yaml")["husky_folded"].polygon
     rng = np.random.default_rng(0)
     grid = np.where(rng.random((50, 50)) < 0.05, 100, 0).astype(np.int8)
-    obs = np.array([[1.5, 3.0, 0.4]])
+    obs = np.array([[1.5, 3.0, 0.4, 1.2]])  # x, y, heading, speed: a walker at 1.2 m/s
     poses = np.column_stack([np.linspace(1, 4, 10), np.full(10, 2.5), np.linspace(-1, 1, 10)])
     for _ in range(10):
         ctx = npf.encode(grid, fp, obs)
@@ -55,7 +55,7 @@ def main():
 
     from npfield_ros1.config import from_dict
     from npfield_ros1.models import GPTConfig, build_model
-    from npfield_ros1.models.evaluate import evaluate, format_table, write_json
+    from npfield_ros1.models.evaluate import evaluate, format_speed_table, format_table, write_json
     from npfield_ros1.models.inference import NeuralPotential
 
     torch.set_num_threads(2)
@@ -83,6 +83,7 @@ def main():
     print("gpt_paper", json.dumps(r))
     if evals:
         print(format_table(evals))
+        print(format_speed_table(evals))
     out = REPO / "benchmarks" / "results" / "models.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=1) + "\n")

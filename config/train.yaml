@@ -18,24 +18,37 @@ common:
   seed: 0
   amp: false                # bf16 autocast, only on a CUDA device
   threads: 1                # `make train` runs two variants side by side, one core each
-# The shipped weights: trained with these `steps`, one thread each, DynamicMLP and GPT side
-# by side, then StaticMLP. DynamicMLP and GPT were started with 6000 and switched to 10000
-# at steps 1250 and 2000 (resume with --steps: the cosine re-spans the new count; early in
-# the schedule the LR barely changes). About 65 min (DynamicMLP), 21 min (StaticMLP) and
-# 95 min (GPT) of one core each (StaticMLP at hidden 128: 16 min). The shipped GPT was then
-# resumed on two threads with --steps 14000, again to 27000 (warm restarts, ~75 min), to
-# 43000 (~100 min) and to 60000 with near_dynamic: 0.5 (~115 min; uniform queries before).
+# How the shipped weights were obtained (`make train` runs only step 1, from scratch, on the
+# dataset of config/dataset.yaml as it is now, i.e. with walker speeds; it does NOT reproduce
+# them; each checkpoint's `history` records the runs that wrote it, from the speed stage on):
+# 1. On the seed-0 paper-scale dataset without speeds (every walker at 0.3 m/s; dataset.yaml
+#    without obstacle_speeds): these `steps`, one thread each, DynamicMLP and GPT side by
+#    side, then StaticMLP. DynamicMLP and GPT were started with 6000 and switched to 10000
+#    at steps 1250 and 2000 (resume with --steps: the cosine re-spans the new count; early in
+#    the schedule the LR barely changes). About 65 min (DynamicMLP), 21 min (StaticMLP) and
+#    95 min (GPT) of one core each (StaticMLP at hidden 128: 16 min). The GPT was then
+#    resumed on two threads with --steps 14000, again to 27000 (warm restarts, ~75 min), to
+#    43000 (~100 min) and to 60000 with near_dynamic: 0.5 (~115 min; uniform queries before).
+#    StaticMLP ships as it came out of this step.
+# 2. The speed stage (`stages: speed` below; `make finetune-speed INIT=DIR` with DIR holding
+#    the step-1 dynamic_mlp.pt and gpt.pt) for DynamicMLP and GPT on the seed-0 dataset with
+#    speeds (config/dataset.yaml), one thread each, side by side, on the shared 2-core
+#    machine shared with four other jobs. DynamicMLP: 2800 steps planned, stopped at 250 and
+#    resumed with --steps 2000 (~50 min); GPT: 1600 planned, resumed at 250 with --steps 1000
+#    and at 750 (~75 min). The DynamicMLP of this stage ships as models/dynamic_mlp_speed.pt
+#    (not the default: worse at 0.3 m/s, not yet measured in closed loop); the GPT of this
+#    stage was not shipped (worse at 0.3 m/s; README, accuracy). models/<variant>.pt are step 1's.
 static_mlp:
   steps: 4000
 dynamic_mlp:
   steps: 10000
   stages:
-    speed:                  # the speed input, fine-tuned from the pre-speed weights (see the end)
+    speed:                  # the speed input grown onto the pre-speed weights (see the top)
       init: ""              # required: --init PRE_SPEED.pt (make finetune-speed INIT=DIR)
-      steps: 2800
+      steps: 2000
       lr: 0.0005
       warmup: 50
-      lambda_map: 0.0       # the encoders are frozen: nothing for the occupancy decoder to shape
+      lambda_map: 0.0       # the encoders are fixed: nothing for the occupancy decoder to shape
       freeze: [map_enc, fp_enc, decoder]
       near_dynamic: 0.25    # the speed matters only near the walker's track
 gpt:
@@ -46,7 +59,7 @@ gpt:
   stages:
     speed:
       init: ""
-      steps: 1600          # a GPT step costs ~2x a DynamicMLP step: both take about an hour side by side
+      steps: 1000           # a GPT step costs ~2x a DynamicMLP step: both take about an hour side by side
       lr: 0.0003
       warmup: 50
       lambda_map: 0.0

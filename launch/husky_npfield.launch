@@ -36,6 +36,7 @@
     <include file="$(find npfield_ros1)/launch/tracker.launch">
       <arg name="map_source" value="$(arg map_source)"/>
       <arg name="respawn" value="true"/>  <!-- the navigation goes on without it meanwhile (WARN) -->
+      <arg name="octomap_file" value="$(arg octomap_file)"/>  <!-- its base band, whatever the footprint -->
     </include>
     <group if="$(arg shim)">
       <node pkg="npfield_ros1" type="husky_shim" name="husky_shim" output="screen">

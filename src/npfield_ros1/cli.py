@@ -13,12 +13,9 @@ import sys
 from pathlib import Path
 
 from npfield_ros1.bench.errors import BenchError
-from npfield_ros1.dataset.errors import DatasetError
 from npfield_ros1.errors import NPFieldError
 from npfield_ros1.resources import config_file
 
-# DatasetError and ModelError are named as well for as long as they do not derive from NPFieldError.
-USER_ERRORS = (NPFieldError, DatasetError)
 DEFAULT_DATASET_CONFIG = config_file("dataset.yaml", strict=False)
 DEFAULT_TRAIN_CONFIG = config_file("train.yaml", strict=False)
 DEFAULT_PLANNERS_CONFIG = config_file("planners.yaml", strict=False)
@@ -170,14 +167,10 @@ def cmd_replay(args) -> int:
 def cmd_octomap_project(args) -> int:
     from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS
     from npfield_ros1.maps import MapError, save_map_server
-    from npfield_ros1.maps.octomap import HeightBand, footprint_bands, load_octomap
+    from npfield_ros1.maps.octomap import HeightBand, footprint_band, load_octomap
 
     if args.footprint:
-        bands = footprint_bands(DEFAULT_FOOTPRINTS)
-        if args.footprint not in bands:
-            raise MapError("--footprint %s: not in %s (height bands: %s)" % (args.footprint, DEFAULT_FOOTPRINTS,
-                                                                               ", ".join(bands)))
-        band = bands[args.footprint]
+        band = footprint_band(args.footprint, DEFAULT_FOOTPRINTS)
     elif args.z_min is None or args.z_max is None:
         raise MapError("octomap project: give --z-min and --z-max, or --footprint NAME")
     else:
@@ -396,20 +389,12 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _model_errors():
-    """ModelError without importing torch for the dataset commands."""
-    import sys as _sys
-
-    mod = _sys.modules.get("npfield_ros1.models.errors")
-    return (mod.ModelError,) if mod else ()
-
-
 def main(argv=None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except USER_ERRORS + _model_errors() as exc:
+    except NPFieldError as exc:
         # One line whatever the message holds (a YAML parser's error spans several).
         print("npfield: error: %s" % " ".join(str(exc).split()), file=sys.stderr)
         return 2

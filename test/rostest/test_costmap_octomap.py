@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
 """rostest: the costmap node reads ``static/octomap_file`` and projects the OctoMap over its
 footprint's height band (costmap_common.yaml's folded band, footprint_outstretched.yaml's arm
-band); no map topic is needed."""
+band); no map topic is needed. The obstacle tracker reads ``~octomap_file`` as its static
+map (it reports holding it on /diagnostics) and exits 2 naming a missing file."""
 
 import shutil
+import subprocess
 import tempfile
 import threading
 import time
@@ -18,6 +20,7 @@ import rospy
 import rostest
 import tf2_ros
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TransformStamped
 from nav_msgs.msg import OccupancyGrid
 
@@ -53,6 +56,13 @@ class TestCostmapOctomap(unittest.TestCase):
             rospy.set_param("/%s" % name, params)
             cls.processes.append(cls.launch.launch(roslaunch.core.Node("npfield_ros1", "costmap", name=name,
                                                                        output="screen")))
+        # The tracker on the same file, as husky_npfield.launch octomap_file:= starts it.
+        params = yaml.safe_load((config / "tracker.yaml").read_text())
+        params["octomap_file"] = str(cls.octomap)
+        rospy.set_param("/octo_tracker", params)
+        cls.processes.append(cls.launch.launch(roslaunch.core.Node("npfield_ros1", "obstacle_tracker",
+                                                                   name="octo_tracker", output="screen")))
+        cls.diag = Latest("/diagnostics", DiagnosticArray)
         cls.tf = tf2_ros.TransformBroadcaster()
         cls.stop = threading.Event()
         threading.Thread(target=cls._broadcast, daemon=True).start()
@@ -93,6 +103,26 @@ class TestCostmapOctomap(unittest.TestCase):
         self.assertNotEqual(folded(1.5, 1.3), 100)
         self.assertNotEqual(folded(0.5, 1.3), 100)  # beside the table: neither
         self.assertNotEqual(arm(0.5, 1.3), 100)
+
+    def test_the_tracker_holds_the_octomap_as_its_static_map(self):
+        def tracker(arr):
+            return [st for st in arr.status if st.hardware_id == "/octo_tracker"]
+
+        arr = self.diag.wait(lambda a: tracker(a), timeout=30.0)
+        self.assertIsNotNone(arr, "no /diagnostics from the tracker")
+        st = tracker(arr)[0]
+        values = {kv.key: kv.value for kv in st.values}
+        # No scans come: the map is there, the first scan is awaited (not "waiting for a map").
+        self.assertTrue(st.message.startswith("waiting for the first scan"), st.message)
+        self.assertTrue(values["static map"].startswith("%s (husky_folded band 0.1-0.6 m), 60 x 32 cells at 0.05 m"
+                                                        % self.octomap), values["static map"])
+
+    def test_the_tracker_exits_2_naming_a_missing_file(self):
+        missing = self.dir / "missing.bt"
+        r = subprocess.run(["rosrun", "npfield_ros1", "obstacle_tracker", "__name:=octo_tracker_bad",
+                            "_octomap_file:=%s" % missing], capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("octomap_file: %s: file not found" % missing, r.stderr)
 
 
 if __name__ == "__main__":

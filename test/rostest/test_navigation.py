@@ -6,6 +6,10 @@ drives move_base: actionlib's SimpleActionClient.
 ground-truth collision flag never set, cmd_vel at controller_frequency, ~stats read; then
 live tuning through dynamic_reconfigure's client: a lower speed limit holds at once, a bad
 set is refused) or
+``plugin`` (the goal case's goal with the launch file's local planner: SUCCEEDED in time,
+no ground-truth contact, a positive minimum clearance) or ``doorway`` (the stack on RTAB-Map's
+interfaces, the local costmap fed by the second RTAB-Map's local grid: ``~goal`` reached
+through the doorway ``~door`` within ``~time_limit`` without a contact) or
 ``interfaces`` (malformed input counted, preempt by a second goal, cancel stops the base
 within 0.2 s, in-wall, off-map and unreachable goals ABORTED with a reason, make_plan,
 clear_costmaps, move_base_simple/goal, /diagnostics) or ``faults`` (on the way to the goal
@@ -18,11 +22,13 @@ import math
 import threading
 import time
 import unittest
+import xmlrpc.client
 
 import actionlib
 import dynamic_reconfigure.client
-import rosnode
 import numpy as np
+import rosgraph
+import rosnode
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
@@ -32,7 +38,7 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid, Odometry
 from nav_msgs.srv import GetPlan
-from std_msgs.msg import Bool, UInt32
+from std_msgs.msg import Bool, Float64, UInt32
 from std_srvs.srv import Empty
 from visualization_msgs.msg import MarkerArray
 
@@ -51,18 +57,34 @@ def goal(x, y, yaw, frame="map"):
 
 
 class Collisions:
-    """Whether the ground-truth collision flag was ever set (kept as a flag, not a list)."""
+    """Whether the ground-truth collision flag was ever set (kept as a flag, not a list), the
+    simulator's contact counter (it counts contacts at every physics step, so one shorter
+    than the flag's 20 Hz still shows), the smallest clearance seen, and the pose track."""
 
-    def __init__(self):
+    def __init__(self, track_limit=20000):
         self.seen = self.any = False
         self.pose = self.walkers = None  # the newest ground truth, to say where a collision was
+        self.contacts = None  # the newest contact counter
+        self.min_clearance = float("inf")
+        self.track, self.track_limit = [], track_limit  # ground-truth (x, y), bounded
         self.subs = [rospy.Subscriber("/husky_sim/ground_truth/collision", Bool, self._cb, queue_size=10),
+                     rospy.Subscriber("/husky_sim/ground_truth/collisions", UInt32, self._contacts, queue_size=10),
+                     rospy.Subscriber("/husky_sim/ground_truth/min_clearance", Float64, self._clearance,
+                                      queue_size=10),
                      rospy.Subscriber("/husky_sim/ground_truth/pose", PoseStamped, self._pose, queue_size=1),
                      rospy.Subscriber("/husky_sim/ground_truth/walkers", DynamicObstacleArray, self._walkers,
                                       queue_size=1)]
 
+    def _contacts(self, m):
+        self.contacts = m.data
+
+    def _clearance(self, m):
+        self.min_clearance = min(self.min_clearance, m.data)
+
     def _pose(self, m):
         self.pose = m
+        if len(self.track) < self.track_limit:
+            self.track.append((m.pose.position.x, m.pose.position.y))
 
     def _walkers(self, m):
         self.walkers = m
@@ -117,11 +139,52 @@ class TestNavigation(unittest.TestCase):
         done = self.client.wait_for_result(rospy.Duration(timeout))
         return done, self.client.get_state(), self.client.get_goal_status_text()
 
+    def _assert_arrived_safely(self, done, timeout, contacts_before):
+        """SUCCEEDED within ``timeout``, and the simulator's ground truth: the collision flag
+        never set, no contact counted since ``contacts_before``, a positive minimum clearance."""
+        state, text = self.client.get_state(), self.client.get_goal_status_text()
+        with self.stats.lock:
+            rospy.loginfo("navigation: states\n" + "\n".join(self.stats.changes))
+        self.assertTrue(done, "no result within %.0f s" % timeout)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, "state %d: %s" % (state, text))
+        self.assertTrue(self.collisions.seen, "no ground truth")
+        self.assertFalse(self.collisions.any, "the simulator reported a collision")
+        time.sleep(0.2)  # a counter published after the result
+        self.assertEqual(self.collisions.contacts, contacts_before, "the simulator counted contacts")
+        self.assertGreater(self.collisions.min_clearance, 0.0, "minimum clearance %.3f m" %
+                           self.collisions.min_clearance)
+        rospy.loginfo("navigation: minimum ground-truth clearance %.3f m" % self.collisions.min_clearance)
+
+    def _wait_plannable(self, x, y, timeout=30.0):
+        """Until make_plan finds a path from the robot to (x, y): the global costmap has the map
+        there (a plugin that starts fast has its action server up before the costmap has the
+        static map, and a goal in unknown space is ABORTED at once)."""
+        make_plan = rospy.ServiceProxy("/move_base/make_plan", GetPlan)
+        make_plan.wait_for_service(timeout)
+        target = PoseStamped()
+        target.header.frame_id = "map"
+        target.pose.position.x, target.pose.position.y, target.pose.orientation.w = x, y, 1.0
+        end = time.time() + timeout
+        while time.time() < end:
+            if len(make_plan(PoseStamped(), target, 0.0).plan.poses) > 1:
+                return
+            time.sleep(0.5)
+        self.fail("no plan to (%.2f, %.2f) within %.0f s" % (x, y, timeout))
+
+    def _contacts_now(self):
+        end = time.time() + 5.0
+        while self.collisions.contacts is None and time.time() < end:
+            time.sleep(0.05)
+        self.assertIsNotNone(self.collisions.contacts, "no ground-truth contact counter")
+        return self.collisions.contacts
+
     def test_goal_past_walker(self):
         if self.case != "goal":
             self.skipTest("case %s" % self.case)
         horizon = Latest("/move_base/horizon", MarkerArray)
         potential = Latest("/move_base/potential", OccupancyGrid)
+        self._wait_plannable(7.0, 2.0)
+        contacts = self._contacts_now()
         t0 = time.time()
         # South-east past the end of walker 1's track (the robot's path crosses it), a goal at least
         # 2 m from every walker's track: a robot standing at its goal cannot be walked into.
@@ -134,13 +197,7 @@ class TestNavigation(unittest.TestCase):
         rate = self.cmd.rate(5.0)
         done = self.client.wait_for_result(rospy.Duration(90.0))
         elapsed = time.time() - t0
-        state, text = self.client.get_state(), self.client.get_goal_status_text()
-        self.assertTrue(done, "no result within 90 s")
-        self.assertEqual(state, GoalStatus.SUCCEEDED, "state %d: %s" % (state, text))
-        with self.stats.lock:
-            rospy.loginfo("navigation: states\n" + "\n".join(self.stats.changes))
-        self.assertTrue(self.collisions.seen, "no ground truth")
-        self.assertFalse(self.collisions.any, "the simulator reported a collision")
+        self._assert_arrived_safely(done, 90.0, contacts)
         self.assertLessEqual(abs(rate - self.rate_hz), 0.1 * self.rate_hz, "cmd_vel at %.2f Hz" % rate)
         with self.stats.lock:
             lat = np.array(self.stats.latency)
@@ -158,6 +215,66 @@ class TestNavigation(unittest.TestCase):
         # Goal reached and stopped: cmd_vel falls silent after a few zeros.
         last = self.cmd.wait(timeout=1.0)
         self.assertEqual((last.linear.x, last.angular.z), (0.0, 0.0))
+
+    def test_plugin_past_walker(self):
+        if self.case != "plugin":
+            self.skipTest("case %s" % self.case)
+        # The goal case's scene and verdict with the local planner the launch file chose.
+        planner = rospy.get_param("/move_base/base_local_planner")
+        self._wait_plannable(7.0, 2.0)
+        contacts = self._contacts_now()
+        t0 = time.time()
+        done, _, _ = self._run(goal(7.0, 2.0, 0.0), 90.0)
+        elapsed = time.time() - t0
+        self._assert_arrived_safely(done, 90.0, contacts)
+        rospy.loginfo("navigation: %s reached the goal in %.1f s, minimum clearance %.3f m" % (
+            planner, elapsed, self.collisions.min_clearance))
+
+    def _connected(self, node, topic):
+        """Whether ``node`` has a live inbound connection on ``topic`` (its bus info)."""
+        uri = rosnode.get_api_uri(rosgraph.Master("/test_navigation"), node, skip_cache=True)
+        if not uri:
+            return False
+        code, _, info = xmlrpc.client.ServerProxy(uri).getBusInfo("/test_navigation")
+        return code == 1 and any(c[4] == topic and c[2] == "i" and c[5] for c in info)
+
+    def test_doorway(self):
+        if self.case != "doorway":
+            self.skipTest("case %s" % self.case)
+        # The stack on RTAB-Map's interfaces alone: no Cartographer map; the global costmap and
+        # the tracker connected to RTAB-Map's grid map, the local costmap to the second
+        # RTAB-Map's local grid (its obstacle layer's second source).
+        pubs = dict(rosgraph.Master("/test_navigation").getSystemState()[0])
+        self.assertNotIn("/map", pubs, "a Cartographer map is published")
+        self.assertIn("/husky_sim", pubs.get("/rtabmap_local/grid_map", []))
+        end = time.time() + 20.0
+        wanted = [("/move_base/global_costmap", "/rtabmap/grid_map"), ("/obstacle_tracker", "/rtabmap/grid_map"),
+                  ("/move_base/local_costmap", "/rtabmap/grid_map"),
+                  ("/move_base/local_costmap", "/rtabmap_local/grid_map")]
+        while wanted and time.time() < end:
+            wanted = [w for w in wanted if not self._connected(*w)]
+            time.sleep(0.5)
+        self.assertEqual(wanted, [], "not connected (node, topic)")
+        gx, gy, gyaw = [float(v) for v in rospy.get_param("~goal")]
+        x_min, x_max, wall_y = [float(v) for v in rospy.get_param("~door")]  # the doorway in a wall along x
+        limit = float(rospy.get_param("~time_limit"))
+        self._wait_plannable(gx, gy)
+        contacts = self._contacts_now()
+        start = self.collisions.pose.pose.position
+        t0 = time.time()
+        done, _, _ = self._run(goal(gx, gy, gyaw), limit)
+        elapsed = time.time() - t0
+        self._assert_arrived_safely(done, limit, contacts)
+        # Through the doorway: the ground-truth track crosses the wall's line inside it.
+        track = np.array(self.collisions.track)
+        side = np.sign(track[:, 1] - wall_y)
+        k = np.nonzero(side[:-1] != side[1:])[0]
+        self.assertGreater(len(k), 0, "the robot never crossed y = %.2f (from %.2f)" % (wall_y, start.y))
+        xs = track[k, 0]
+        self.assertTrue(np.all((xs > x_min) & (xs < x_max)), "crossed y = %.2f at x %s, the doorway is %.2f-%.2f" % (
+            wall_y, np.round(xs, 2).tolist(), x_min, x_max))
+        rospy.loginfo("navigation: through the doorway at x %s in %.1f s, minimum clearance %.3f m" % (
+            np.round(xs, 2).tolist(), elapsed, self.collisions.min_clearance))
 
     def test_live_tuning(self):
         if self.case != "goal":

@@ -19,7 +19,6 @@ SHARED = {"ConfigError", "ResourceError"}
 # Not about inputs: an abstract method, a node's exit status.
 NOT_INPUT_ERRORS = {"NotImplementedError", "SystemExit"}
 # Owned by work on those subpackages; the common base comes with it (strict: remove when it passes).
-PENDING_BASE = {"models", "dataset"}
 
 
 def _raised(package: str):
@@ -56,11 +55,7 @@ def test_each_subpackage_raises_its_own_error_or_the_config_error(package):
     assert own & raised, "%s raises none of its own errors %s" % (package, sorted(own))
 
 
-@pytest.mark.parametrize("package", [
-    pytest.param(p, marks=pytest.mark.xfail(strict=True, reason="ModelError and DatasetError do not derive from "
-                                            "NPFieldError yet (models/ and dataset/ are being reworked)"))
-    if p in PENDING_BASE else p
-    for p in SUBPACKAGES if (SRC / p / "errors.py").is_file()])
+@pytest.mark.parametrize("package", [p for p in SUBPACKAGES if (SRC / p / "errors.py").is_file()])
 def test_error_classes_share_the_base(package):
     for cls in _error_classes(package):
         assert issubclass(cls, NPFieldError), "%s.%s does not derive from NPFieldError" % (package, cls.__name__)

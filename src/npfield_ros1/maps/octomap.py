@@ -111,6 +111,14 @@ def footprint_bands(path: Union[str, Path]) -> Dict[str, HeightBand]:
     return {str(n): HeightBand.parse(v, "%s: height_bands.%s" % (path, n)) for n, v in bands.items()}
 
 
+def footprint_band(name: str, path: Union[str, Path]) -> HeightBand:
+    """The height band of footprint ``name`` in the footprints YAML ``path``."""
+    bands = footprint_bands(path)
+    if name not in bands:
+        raise MapError("footprint %r: not in %s (height bands: %s)" % (name, path, ", ".join(bands)))
+    return bands[name]
+
+
 class OctoMap:
     """An OctoMap held by the library; build one with :func:`load_octomap` (or, for tests,
     :meth:`from_points`)."""

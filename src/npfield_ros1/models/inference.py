@@ -111,7 +111,7 @@ class NeuralPotential:
 
     def _render(self, submap, obstacles, steps) -> np.ndarray:
         """(len(steps), S, S) frames: the sub-map with every obstacle drawn where constant
-        velocity puts it at each step k (the dataset's own rasteriser)."""
+        velocity puts it at each step k (geometry.raster, the one the dataset draws its frames with)."""
         out = np.repeat(submap[None], len(steps), axis=0)
         t = np.asarray(steps, dtype=np.float64) * self.obstacle.dt  # (K,) s
         for x, y, th, v in obstacles:

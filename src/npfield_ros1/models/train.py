@@ -216,7 +216,7 @@ def _init_from(model, path, variant: str, log) -> list:
     bad = [k for k in missing if not k.startswith(new_inputs)] + list(unexpected)
     if bad:
         raise ModelError("%s: weights do not fit the %s architecture (%s)" % (path, variant, ", ".join(bad[:4])))
-    log("initialised from %s (new, zero-initialised: %s)" % (path, ", ".join(missing) or "none"))
+    log("initialised from %s (new, their contribution starting at zero: %s)" % (path, ", ".join(missing) or "none"))
     return history_of(blob)
 
 

@@ -37,7 +37,13 @@ class MPCConfig:
     people_near: float = 1.5  # m centre to centre: people_speed at or below this
     people_far: float = 3.0  # m: the full speed from this distance on (linear between)
     check_substeps: int = 5  # samples per stage in the safety check (0.1 s at dt 0.5)
-    evade_reverse_speed: float = 0.3  # m/s an evasion may back away at (0: never reverse)
+    align_angle: float = 0.35  # rad: a blocked plan this far off the path heading tries turning onto it in place first
+    evade_reverse_speed: float = 0.5  # m/s an evasion may back away at (0: never reverse)
+    # An evasion is an emergency: it may use the base's limits (Husky's controller: 1.0 m/s,
+    # 3 m/s^2, 2 rad/s), not the comfort limits above; these keep a margin below them.
+    evade_speed: float = 1.0  # m/s forward
+    evade_accel: float = 2.0  # m/s^2
+    evade_yaw_rate: float = 1.5  # rad/s
     detour_offset: float = 1.0  # m: lateral shift of the reference tried when a walker blocks the plan
     detour_iterations: int = 5  # SQP steps for a detour candidate (it starts far from the warm start)
     detour_release: float = 3.0  # m: a chosen detour side is kept until no obstacle is this close ahead
@@ -50,7 +56,18 @@ class MPCConfig:
         if min(self.w_pos, self.w_heading, self.w_speed, self.w_a, self.w_w, self.w_obstacle) < 0:
             raise ConfigError("mpc weights must be >= 0")
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
-               self.walker_clearance, self.walker_range, self.still_speed) < 0 or self.check_substeps < 1:
+               self.walker_clearance, self.walker_range, self.still_speed, self.align_angle) < 0 or self.check_substeps < 1:
             raise ConfigError("mpc: the margins, walker terms and evade_reverse_speed must be >= 0, check_substeps >= 1")
+        try:
+            self.escape_limits()
+        except ConfigError as e:
+            raise ConfigError("mpc: evade_speed, evade_accel, evade_yaw_rate, evade_reverse_speed: %s" % e) from None
         if not 0 <= self.people_speed <= self.speed or not 0 <= self.people_near <= self.people_far:
             raise ConfigError("mpc: need 0 <= people_speed <= speed and 0 <= people_near <= people_far")
+
+    def escape_limits(self) -> DiffDriveLimits:
+        """The limits an evasion executes within (never below the comfort limits)."""
+        lim = self.limits
+        return DiffDriveLimits(v_min=min(lim.v_min, -self.evade_reverse_speed), v_max=max(lim.v_max, self.evade_speed),
+                               a_max=max(lim.a_max, self.evade_accel), w_max=max(lim.w_max, self.evade_yaw_rate),
+                               allow_reverse=lim.allow_reverse or self.evade_reverse_speed > 0)

@@ -32,7 +32,7 @@ class Fallback:
     U: np.ndarray  # (N, 2) its controls
     X: np.ndarray  # (N+1, 4) its states, rolled out as the base executes them
     u0: np.ndarray  # (2,) the control sent now
-    v_lo: object  # lowest speed the command may reach (an escape backing away), None: the limits' v_min
+    limits: object  # DiffDriveLimits an escape executes within (the base's); None: the planner's
     plan: object  # the ExecutedPlan the next cycle continues from; None: the current one goes on
     status: str  # "<reason>:<fallback name>"
     verdict: object  # its SafetyVerdict
@@ -45,6 +45,7 @@ class ExecutedPlan:
     U: np.ndarray  # (N, 2) controls
     n_plan: int  # its first n_plan stages are plan controls; the base brakes after them
     t0: float  # clock time at which its stage 0 began
+    limits: object = None  # DiffDriveLimits it executes within (None: the planner's; an escape's own)
 
 
 class NPFieldMPC:
@@ -63,6 +64,7 @@ class NPFieldMPC:
         self.last_view = None  # (context, window, robot heading) of the last cycle
         self.detour = None  # (name, sign) of the side kept while a walker is being passed
         self.exec = BaseExecution(n, cfg.dt, cfg.limits)
+        self.escape = cfg.escape_limits()
         reach = cfg.limits.v_max * n * cfg.dt  # the farthest a plan can go
         self.safety = SafetyCheck(self.footprint, cfg.dt, cfg.check_substeps, cfg.wall_margin, cfg.obstacle_margin, reach,
                                   cfg.walker_speed_margin)
@@ -205,11 +207,11 @@ class NPFieldMPC:
             if not verdict.safe:
                 fallback = "unsafe_plan"
         u0 = U[0].copy()
-        v_lo = None
+        limits = None
         plan = ExecutedPlan(U, n, t)  # what the next cycle continues from
         if fallback is not None:
-            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles)
-            U, X, u0, v_lo, plan, status, verdict = fb.U, fb.X, fb.u0, fb.v_lo, fb.plan, fb.status, fb.verdict
+            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref)
+            U, X, u0, limits, plan, status, verdict = fb.U, fb.X, fb.u0, fb.limits, fb.plan, fb.status, fb.verdict
             # info describes the plan executed, not the optimised one it replaced.
             vals = self.sqp.potential_values(ctx, X, window)
         if plan is not None:  # a continued plan keeps its controls and start time
@@ -221,17 +223,26 @@ class NPFieldMPC:
             "time_crop": t_crop - t_start, "time_encode": t_enc - t_crop, "time_solve": t_solve - t_enc,
             "time_check": t_end - t_solve,  # safety check, detour candidates and fallbacks
             "time_total": t_end - t_start, "safe": verdict.safe, "wall_clear": verdict.wall_clear,
-            "min_obstacle_distance": verdict.min_obstacle_distance, "v_lo": v_lo,
+            "min_obstacle_distance": verdict.min_obstacle_distance, "limits": limits,
             "potential": vals.tolist(), "reference": ref, "window_origin": window.origin.tolist(),
         }
         return u0, X, info
 
-    def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles):
+    def _align_heading(self, x0, ref):
+        """The path's heading a little ahead (the third reference stage), or None when
+        the robot already points within align_angle of it or is still moving."""
+        if ref is None or abs(x0[3]) > 0.05 or self.cfg.align_angle <= 0:
+            return None
+        h = float(ref[min(2, len(ref) - 1), 2])
+        return h if abs(wrap_angle(h - x0[2])) > self.cfg.align_angle else None
+
+    def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles, ref=None):
         """The executed plan when the optimised one is unusable, the first that checks safe
         of: 1) the optimised plan up to its first unsafe stage, braking from there (keeps
-        progress while stopping short of the predicted contact); 2) the plan being
-        executed, continued from now (it checked safe when chosen); 3) braking now;
-        4) an evasion, when even a stop is reached by a walker's predicted box. With none
+        progress while stopping short of the predicted contact); 2) when stopped off the
+        path's heading with a wall in the way, turning in place onto it; 3) the plan being
+        executed, continued from now (it checked safe when chosen); 4) braking now;
+        5) an evasion, when even a stop is reached by a walker's predicted box. With none
         safe: the wall-clear candidate that keeps farthest from the obstacles (braking
         when none is wall-clear). All are rolled out as the base executes them.
 
@@ -243,16 +254,23 @@ class NPFieldMPC:
             keep = verdict.first_bad - 2
             Ut = np.vstack([U[:keep], ex.braking(X[keep])[: n - keep]])
             candidates.append(("truncated", Ut, keep, 0.0, None, ExecutedPlan(Ut, keep, t)))
+        heading = self._align_heading(x0, ref)
+        if heading is not None and (verdict is None or not verdict.wall_clear):
+            # Stopped across the path at a turn the body cannot drive round (a gap, a
+            # corridor corner): a diff-drive base turns in place where its footprint allows,
+            # and the next cycle's plan starts along the path.
+            Ua, ka = ex.align(x0, heading)
+            candidates.append(("align", Ua, ka, 0.0, None, ExecutedPlan(Ua, ka, t)))
         if self.plan is not None:
-            candidates.append(("shifted_previous", self.plan.U, self.plan.n_plan, tau, None, None))
+            candidates.append(("shifted_previous", self.plan.U, self.plan.n_plan, tau, self.plan.limits, None))
         Ub = ex.braking(x0)
         candidates.append(("braking", Ub, 0, 0.0, None, ExecutedPlan(Ub, 0, t)))
-        evasions = [("evade_" + name, Ue, k, 0.0, lo, ExecutedPlan(Ue, k, t))
-                    for name, Ue, k, lo in ex.evasions(c.evade_reverse_speed)]
+        evasions = [("evade_" + name, Ue, k, 0.0, self.escape, ExecutedPlan(Ue, k, t, self.escape))
+                    for name, Ue, k in ex.evasions(self.escape)]
         chosen, best_key, safe_escapes = None, None, []
         for cand in candidates + evasions:
-            name, Uc, n_plan, shift, lo, _ = cand
-            Xc = ex.rollout(x0, Uc, n_plan, shift, lo)
+            name, Uc, n_plan, shift, lim, _ = cand
+            Xc = ex.rollout(x0, Uc, n_plan, shift, lim)
             v = self.safety.check(Xc, obstacles)
             if v.safe and not name.startswith("evade_"):
                 chosen = (cand, Xc, v)
@@ -272,9 +290,9 @@ class NPFieldMPC:
             chosen = max(safe_escapes, key=lambda e: e[:2])[2:]
         if chosen is None:
             chosen = best
-        (name, Uc, n_plan, shift, lo, new_plan), Xc, v = chosen
-        u0 = np.array(ex.control(Uc, n_plan, shift, x0[3], lo)[:2], dtype=np.float64)
-        return Fallback(Uc, Xc, u0, lo, new_plan, "%s:%s" % (fallback, name), v)
+        (name, Uc, n_plan, shift, lim, new_plan), Xc, v = chosen
+        u0 = np.array(ex.control(Uc, n_plan, shift, x0[3], lim)[:2], dtype=np.float64)
+        return Fallback(Uc, Xc, u0, lim, new_plan, "%s:%s" % (fallback, name), v)
 
     def reset(self):
         self.plan = self.prev_X = self.detour = None

@@ -28,6 +28,20 @@ class BaseExecution:
             v += U[k, 0] * self.dt
         return U
 
+    def align(self, x0, heading: float):
+        """(U (N, 2), n_plan): brake while turning in place onto ``heading``, then stop. The
+        plan's stage yaw rates cover the heading error (each at most w_max); omega 0 after."""
+        lim, n = self.limits, self.n
+        U = self.braking(x0)
+        left = math.remainder(heading - x0[2], 2 * math.pi)
+        k = 0
+        while k < n and abs(left) > 1e-3:
+            w = math.copysign(min(lim.w_max, abs(left) / self.dt), left)
+            U[k, 1] = w
+            left -= w * self.dt
+            k += 1
+        return U, k
+
     @staticmethod
     def segment(s, a, w, T, lo, hi):
         """Integrate constant (a, omega) for T seconds; the speed stops at ``lo``/``hi``
@@ -41,18 +55,18 @@ class BaseExecution:
         s[3] = bound
         return rk4_step(s, (0.0, w), T - t_hit)
 
-    def control(self, U, n_plan, tau, v, v_lo=None):
+    def control(self, U, n_plan, tau, v, limits=None):
         """(a, omega, v_lo, v_hi) executed at plan time ``tau`` with speed ``v``: stage j's
-        controls while j < n_plan (speed within the limits, down to ``v_lo`` when given),
-        else braking at a_max with omega = 0 until the speed reaches 0."""
-        lim = self.limits
+        controls while j < n_plan (speed within ``limits``, default the planner's), else
+        braking at a_max with omega = 0 until the speed reaches 0."""
+        lim = self.limits if limits is None else limits
         j = int(math.floor(tau / self.dt + 1e-9))
         if j < n_plan:
-            return U[j, 0], U[j, 1], lim.v_min if v_lo is None else v_lo, lim.v_max
+            return U[j, 0], U[j, 1], lim.v_min, lim.v_max
         a = -math.copysign(lim.a_max, v) if v != 0 else 0.0
         return a, 0.0, min(0.0, v), max(0.0, v)
 
-    def rollout(self, x0, U, n_plan=None, shift=0.0, v_lo=None):
+    def rollout(self, x0, U, n_plan=None, shift=0.0, limits=None):
         """(N+1, 4) states at t = 0, dt, .., N dt when the base executes plan time
         [shift, shift + N dt) of ``U`` (stage j on [j dt, (j + 1) dt)) from ``x0``."""
         n, dt = self.n, self.dt
@@ -64,35 +78,34 @@ class BaseExecution:
             t_out = shift + k * dt
             while tau < t_out - 1e-9:
                 t_next = min(t_out, (math.floor(tau / dt + 1e-9) + 1) * dt)
-                a, w, lo, hi = self.control(U, n_plan, tau, s[3], v_lo)
+                a, w, lo, hi = self.control(U, n_plan, tau, s[3], limits)
                 s = self.segment(s, a, w, t_next - tau, lo, hi)
                 tau = t_next
             out.append(s.copy())
         return np.array(out)
 
-    def evasions(self, reverse_speed: float):
-        """Candidate escape plans (name, U (N, 2), n_plan, v_lo) for a walker predicted to
-        reach the robot: pull over to either side (turn while speeding up for one or two
-        seconds, then stop), turn away for the whole horizon, stop while turning in place, drive
-        straight on, and, where
-        reversing is allowed, back away for 1.5 s then stop, or for the whole horizon (at
-        most evade_reverse_speed x 5 s), straight or turning. The stop at the end is part of each plan: the check judges it too."""
-        lim, n = self.limits, self.n
+    def evasions(self, escape):
+        """Candidate escape plans (name, U (N, 2), n_plan) for a walker predicted to reach
+        the robot, executed within the ``escape`` limits (the base's, not the planner's
+        comfort limits: an escape is an emergency): pull over to either side (turn while
+        speeding up for one or two seconds, then stop), turn away for the whole horizon,
+        stop while turning in place, drive straight on, and, where escape.v_min < 0, back
+        away for 1.5 s then stop, or for the whole horizon, straight or turning. The stop at
+        the end is part of each plan: the check judges it too."""
+        n = self.n
+        a, w = escape.a_max, escape.w_max
         out = []
-        for name, a, w, stages, lo in (
-                ("ahead", lim.a_max, 0.0, n, None),
-                ("pull_left", lim.a_max, lim.w_max, 2, None), ("pull_right", lim.a_max, -lim.w_max, 2, None),
-                ("veer_left", lim.a_max, 0.5 * lim.w_max, 4, None), ("veer_right", lim.a_max, -0.5 * lim.w_max, 4, None),
-                ("left", lim.a_max, lim.w_max, n, None), ("right", lim.a_max, -lim.w_max, n, None),
+        for name, acc, yaw, stages, back in (
+                ("ahead", a, 0.0, n, False),
+                ("pull_left", a, w, 2, False), ("pull_right", a, -w, 2, False),
+                ("veer_left", a, 0.5 * w, 4, False), ("veer_right", a, -0.5 * w, 4, False),
+                ("left", a, w, n, False), ("right", a, -w, n, False),
                 # Stop while turning: the body's extent across a walker's path shrinks.
-                ("spin_left", -lim.a_max, lim.w_max, n, None), ("spin_right", -lim.a_max, -lim.w_max, n, None),
-                ("back", -lim.a_max, 0.0, 3, -reverse_speed),
-                ("back_left", -lim.a_max, 0.5 * lim.w_max, 3, -reverse_speed),
-                ("back_right", -lim.a_max, -0.5 * lim.w_max, 3, -reverse_speed),
-                ("back_far", -lim.a_max, 0.0, n, -reverse_speed),
-                ("back_far_left", -lim.a_max, 0.3 * lim.w_max, n, -reverse_speed),
-                ("back_far_right", -lim.a_max, -0.3 * lim.w_max, n, -reverse_speed)):
-            if lo is not None and reverse_speed <= 0:
+                ("spin_left", -a, w, n, False), ("spin_right", -a, -w, n, False),
+                ("back", -a, 0.0, 3, True), ("back_left", -a, 0.5 * w, 3, True), ("back_right", -a, -0.5 * w, 3, True),
+                ("back_far", -a, 0.0, n, True), ("back_far_left", -a, 0.3 * w, n, True),
+                ("back_far_right", -a, -0.3 * w, n, True)):
+            if back and escape.v_min >= 0:
                 continue
-            out.append((name, np.tile([a, w], (n, 1)), min(stages, n), lo))
+            out.append((name, np.tile([acc, yaw], (n, 1)), min(stages, n)))
         return out

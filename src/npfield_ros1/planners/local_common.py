@@ -77,8 +77,7 @@ def local_clearance(grid: GridMap, centre, half_size_m: float, unknown_is_occupi
     return np.where(np.isfinite(sdf), sdf, 1e3), origin
 
 
-def velocity_command(state: RobotState, a: float, w: float, dt: float, limits, v_lo=None) -> VelocityCommand:
-    """The (v, omega) to send after applying acceleration ``a`` for ``dt``, within limits
-    (down to ``v_lo`` instead of v_min for an evasion that backs away)."""
-    v = min(max(state.v + a * dt, limits.v_min if v_lo is None else v_lo), limits.v_max)
+def velocity_command(state: RobotState, a: float, w: float, dt: float, limits) -> VelocityCommand:
+    """The (v, omega) to send after applying acceleration ``a`` for ``dt``, within limits."""
+    v = min(max(state.v + a * dt, limits.v_min), limits.v_max)
     return VelocityCommand(float(v), float(min(max(w, -limits.w_max), limits.w_max)))

@@ -96,7 +96,8 @@ class NPFieldPlanner(PathFollowerMixin, LocalPlanner):
         if near_goal is not None:
             return near_goal
         u, X, info = self.mpc.step(state.as_array(), self.path, world.grid, world.obstacles, world.t)
-        cmd = velocity_command(state, u[0], u[1], self.cfg.control_period, self.cfg.mpc.limits, info.get("v_lo"))
+        # An escape executes within its own (the base's) limits, a plan within the planner's.
+        cmd = velocity_command(state, u[0], u[1], self.cfg.control_period, info.get("limits") or self.cfg.mpc.limits)
         info["predicted"] = X[1:]
         return cmd, info
 

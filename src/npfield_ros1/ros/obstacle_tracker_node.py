@@ -1,16 +1,19 @@
 """obstacle_tracker node: walkers from the laser.
 
 In: ``front/scan`` (sensor_msgs/LaserScan), ``map`` (nav_msgs/OccupancyGrid, the static map
-that explains returns; remap to ``rtabmap/grid_map`` with RTAB-Map), TF from the scan's
-frame to ``~map_frame``.
+that explains returns; remap to ``rtabmap/grid_map`` with RTAB-Map) or none with
+``~octomap_file`` (an OctoMap's band projected once at start; a missing or malformed file:
+the node exits 2 naming it), TF from the scan's frame to ``~map_frame``.
 Out: ``obstacles`` (npfield_ros1/DynamicObstacleArray, map frame), ``~markers``
 (visualization_msgs/MarkerArray: boxes, velocity arrows, ids), ``~rejected``
 (std_msgs/UInt32, latched: malformed scans or maps and scans without a transform, except
 while the first transform is awaited for ``~transform_grace`` s),
 ``/diagnostics`` (1 Hz: OK tracking, WARN waiting for the map or the first scan, ERROR when
-no scan was processed within ``~scan_timeout``).
+no scan was processed within ``~scan_timeout``; the value ``static map`` says which map is
+held).
 """
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -32,7 +35,7 @@ from npfield_ros1.ros.conversions import (grid_from_msg, obstacle_msg, pose_from
                                          scan_from_msg)
 from npfield_ros1.ros.errors import RosInterfaceError
 from npfield_ros1.ros.node import Rejections, TransformWait, diagnostics, publish, run
-from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError
+from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError, octomap_static_map
 
 
 @dataclass
@@ -44,6 +47,13 @@ class TrackerNodeConfig:
     require_map: bool = True  # without a static map every return would start a track
     time_jump_reset: float = 2.0  # s: a scan this much older than the last is a clock reset (older ones: dropped)
     scan_timeout: float = 1.0  # s without a processed scan before /diagnostics says ERROR (ten scan periods)
+    octomap_file: str = ""  # an OctoMap (.bt / .ot, in map_frame) as the static map instead of the map topic; empty: the topic
+    # The band projected: the folded base's (config/footprints.yaml height_bands), whatever
+    # footprint the costmaps plan with. The laser scans one plane from the top plate, inside
+    # the base band: what it hits there (walls, table legs) must be static. The arm band
+    # would add table tops the beams pass under, hiding the walkers beside their edges.
+    octomap_footprint: str = "husky_folded"
+    octomap_resolution: float = 0.05  # m per projected cell: the costmaps' cells, well under 2 * static_margin
 
     def __post_init__(self):
         if not self.map_frame or not self.transform_timeout >= 0 or not self.time_jump_reset > 0:
@@ -52,12 +62,27 @@ class TrackerNodeConfig:
             raise ConfigError("~transform_grace must be >= 0")
         if not self.scan_timeout > 0:
             raise ConfigError("~scan_timeout must be > 0")
+        if self.octomap_file:
+            coarsest = 2.0 * self.tracker.static_margin  # coarser cells could explain no return (the tracker refuses them)
+            if not (math.isfinite(self.octomap_resolution) and 0 < self.octomap_resolution < coarsest):
+                raise ConfigError("~octomap_resolution must be > 0 and finer than twice tracker.static_margin "
+                                  "(%g m), got %r" % (coarsest, self.octomap_resolution))
+            if not self.octomap_footprint:
+                raise ConfigError("~octomap_footprint must name a height band of config/footprints.yaml")
 
 
 class ObstacleTrackerNode:
     def __init__(self, cfg: TrackerNodeConfig):
         self.cfg = cfg
         self.tracker = ObstacleTracker(cfg.tracker)
+        self.static_map = "none yet"  # which map the tracker holds, for /diagnostics
+        if cfg.octomap_file:  # read before anything is advertised: a bad file ends the node (exit 2)
+            grid = octomap_static_map(cfg.octomap_file, cfg.octomap_footprint, cfg.octomap_resolution, cfg.map_frame)
+            self.tracker.set_static_map(grid)
+            lo, hi = grid.meta["band"]
+            self.static_map = "%s (%s band %g-%g m), %d x %d cells at %g m" % (
+                cfg.octomap_file, cfg.octomap_footprint, lo, hi, grid.shape[1], grid.shape[0], grid.resolution)
+            rospy.loginfo("obstacle_tracker: the static map is %s (no map topic)" % self.static_map)
         self.buffer = tf2_ros.Buffer(rospy.Duration(10.0))
         self.listener = tf2_ros.TransformListener(self.buffer)
         self.pub = rospy.Publisher("obstacles", DynamicObstacleArray, queue_size=2)
@@ -69,7 +94,8 @@ class ObstacleTrackerNode:
         # Names resolved before subscribing: a latched map can reach on_map first.
         self.map_topic, self.scan_topic = rospy.resolve_name("map"), rospy.resolve_name("front/scan")
         self.diag, self.diag_timer = diagnostics(rospy.get_name(), "obstacle tracker", self.on_diagnostics)
-        self.sub_map = rospy.Subscriber(self.map_topic, OccupancyGrid, self.on_map, queue_size=1)
+        self.sub_map = (None if cfg.octomap_file else  # the OctoMap is the static map: no topic
+                        rospy.Subscriber(self.map_topic, OccupancyGrid, self.on_map, queue_size=1))
         self.sub_scan = rospy.Subscriber(self.scan_topic, LaserScan, self.on_scan, queue_size=1)
 
     def _reject(self, what: str, exc) -> None:
@@ -80,7 +106,10 @@ class ObstacleTrackerNode:
             if msg.header.frame_id and msg.header.frame_id != self.cfg.map_frame:
                 raise RosInterfaceError("%s: frame %r, expected %r" % (self.map_topic, msg.header.frame_id,
                                                                         self.cfg.map_frame))
-            self.tracker.set_static_map(grid_from_msg(msg, self.map_topic))
+            grid = grid_from_msg(msg, self.map_topic)
+            self.tracker.set_static_map(grid)
+            self.static_map = "%s, %d x %d cells at %g m" % (self.map_topic, grid.shape[1], grid.shape[0],
+                                                             grid.resolution)
         except (RosInterfaceError, MapError, TrackingError, cv2.error) as exc:
             self._reject("map", exc)
 
@@ -138,6 +167,7 @@ class ObstacleTrackerNode:
                          % (self.scan_topic, age))
         else:
             stat.summary(DiagnosticStatus.OK, "tracking %d obstacles" % self.n_tracks)
+        stat.add("static map", self.static_map)
         stat.add("tracks", str(self.n_tracks))
         stat.add("scans processed", str(self.scans))
         stat.add("seconds since the last scan", "never" if age is None else "%.2f" % age)

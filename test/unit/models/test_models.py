@@ -9,12 +9,13 @@ import pytest
 import torch
 import yaml
 
+from npfield_ros1.config import ConfigError
 from npfield_ros1.dataset import DatasetConfig, generate
 from npfield_ros1.models import ModelError, build_model
 from npfield_ros1.models.checkpoint import load_model, read_checkpoint
 from npfield_ros1.models.evaluate import comparison_figure, evaluate, format_table
 from npfield_ros1.models.inference import NeuralPotential
-from npfield_ros1.models.train import TrainConfig, load_train_config, train
+from npfield_ros1.models.train import load_train_config, train
 
 from helpers import ARM, FOLDED
 
@@ -69,7 +70,8 @@ def test_forward_shapes_and_range(variant):
     pred, logits = m(grid, torch.ones(3, 50, 50), torch.rand(3, 7, 3) * 5, torch.rand(3, 3))
     assert pred.shape == ((3, 7, 1) if variant == "static_mlp" else (3, 7, 10))
     assert logits.shape == (3, 50, 50)
-    assert ((pred > 0) & (pred < 1)).all()
+    # The head squashes into (0, 1); what can fail is a dead or constant network.
+    assert torch.isfinite(pred).all() and float(pred.std()) > 1e-4
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -280,7 +282,7 @@ def test_sampler_near_dynamic_share(tiny_data):
     cells = s._near_track(int(s.ids[0]), 1, np.zeros(8, dtype=np.int64))
     track = np.asarray(ds.get("obstacles", int(s.ids[0]))[1])[1:, :2]
     d = np.sqrt(((s.xy[cells][:, None] - track[None]) ** 2).sum(-1)).min(1)
-    assert (d < 1.25).all() or track.size == 0
+    assert track.size > 0 and (d < 1.25).all()
     with pytest.raises(ModelError):
         BatchSampler(ds, "train", True, 0, near_dynamic=1.5)
 
@@ -308,10 +310,16 @@ def test_torchrun_two_cpu_processes(tiny_data, tmp_path):
 
 def test_train_config_validation(tmp_path):
     p = _write(tmp_path / "t.yaml", {"common": {"steps": 0}})
-    with pytest.raises(Exception, match="steps"):
+    with pytest.raises(ConfigError, match="steps"):
         load_train_config(p, "gpt")
-    with pytest.raises(Exception, match="near_dynamic"):
+    with pytest.raises(ConfigError, match="near_dynamic"):
         load_train_config(_write(tmp_path / "n.yaml", {"gpt": {"near_dynamic": -0.1}}), "gpt")
-    assert TrainConfig().lambda_map == 1.0
+    staged = _write(tmp_path / "s.yaml", {"common": {"steps": 10}, "gpt": {"lr": 0.001, "stages": {
+        "speed": {"steps": 3, "init": "old.pt", "freeze": ["map_enc"], "model": {"d_model": 32}}}}})
+    cfg, over = load_train_config(staged, "gpt", "speed")
+    assert (cfg.steps, cfg.lr, cfg.init, cfg.freeze, over) == (3, 0.001, "old.pt", ["map_enc"], {"d_model": 32})
+    assert load_train_config(staged, "gpt")[0].steps == 10
+    with pytest.raises(ConfigError, match="no stage 'fast'"):
+        load_train_config(staged, "gpt", "fast")
     with pytest.raises(ModelError, match="unknown model variant"):
         build_model("transformer")

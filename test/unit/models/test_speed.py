@@ -93,7 +93,9 @@ def _shipped(variant):
     return NeuralPotential.load(path, threads=1)
 
 
-@pytest.mark.parametrize("variant", ["dynamic_mlp", "gpt"])
+# dynamic_mlp_speed: the speed-aware DynamicMLP, kept beside the shipped weights until it
+# is measured in closed loop.
+@pytest.mark.parametrize("variant", ["dynamic_mlp", "dynamic_mlp_speed", "gpt"])
 def test_shipped_weights_agree_with_the_pre_speed_weights_at_0p3(variant):
     """Same queries (walkers at 0.3 m/s, poses near their tracks) as the weights shipped
     before the speed input: mean difference within the accuracy target (0.03)."""
@@ -101,11 +103,11 @@ def test_shipped_weights_agree_with_the_pre_speed_weights_at_0p3(variant):
     npf = _shipped(variant)
     got = np.stack([npf.encode(g, FOLDED, [o]).potential(p, jacobian=False)
                     for g, o, p in zip(ref["grids"], ref["obstacles"], ref["poses"])])
-    diff = np.abs(got - ref[variant])
+    diff = np.abs(got - ref[variant.replace("_speed", "")])
     assert diff.mean() <= 0.03, diff.mean()
 
 
-@pytest.mark.parametrize("variant", ["dynamic_mlp", "gpt"])
+@pytest.mark.parametrize("variant", ["dynamic_mlp", "dynamic_mlp_speed", "gpt"])
 def test_shipped_weights_at_speed_0_predict_a_standing_obstacle(variant):
     """At 0 m/s the reference potential is the same at every step; the shipped weights'
     predictions near the walker change over the horizon by no more than the accuracy

@@ -20,16 +20,20 @@ def _check_export(model):
     obstacle = [1.2, 3.5, -0.7] + ([1.1] if model.cfg.speed_input else [])  # a walker at 1.1 m/s
     ctx_t = npf.encode(grid, FOLDED, [obstacle])
     f = export_dynamic_mlp(model)
-    ctx, fmap, sdf = replan_inputs(model, ctx_t.enc, obstacle)
+    inputs = replan_inputs(model, ctx_t.enc, obstacle)  # ctx, fmap, sdf
     pose = ca.MX.sym("p", 3)
-    jac_f = ca.Function("jf", [pose], [ca.jacobian(f(pose, ctx, fmap, sdf, obstacle), pose)])
+
+    def call(p):
+        return f(p, *inputs, obstacle)
+
+    jac_f = ca.Function("jf", [pose], [ca.jacobian(call(pose), pose)])
     rng = np.random.default_rng(0)
     poses = np.column_stack([rng.uniform(0.05, 4.95, 12), rng.uniform(0.05, 4.95, 12), rng.uniform(-3, 3, 12)])
     poses[0, :2] = [0.03, 4.97]  # the border-padding region of grid_sample (off the 0.1 m kink at 0.05)
     vals, jac = ctx_t.potential(poses)
     for p, v, j in zip(poses, vals, jac):
-        np.testing.assert_allclose(np.array(f(p, ctx, fmap, sdf, obstacle)).ravel(), v, atol=1e-5)
-        np.testing.assert_allclose(np.array(jac_f(p)), j, atol=1e-5)
+        np.testing.assert_allclose(np.array(call(p)).ravel(), v, atol=1e-5)
+        np.testing.assert_allclose(np.array(jac_f(p)), j, atol=1e-5, rtol=1e-5)  # torch is float32
 
 
 def test_export_matches_torch_values_and_gradients():

@@ -207,3 +207,42 @@ def test_walker_term_keeps_the_plan_out_of_a_predicted_walker_whatever_the_model
         discs = (walker.predicted_poses(0.5 * np.arange(1, 11))[..., :2], np.array([0.9]))  # the default disc
         inside[w] = float(mpc.sqp.walker_penetration(X, discs)[0].sum())
     assert inside[0.0] > 0.5 and inside[10.0] < 0.5 * inside[0.0], inside  # the term at least halves it
+
+
+def test_slow_tracks_are_planned_standing_and_walkers_keep_their_velocity(potential):
+    """A standing person's tracked velocity is noise: extrapolated over the horizon it
+    would sweep their box across a passage beside them. Below still_speed a track stands;
+    a walker keeps its velocity."""
+    from npfield_ros1.geometry import ObstacleSet
+
+    mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
+    noisy = MovingObstacle(3.0, 4.0, 0.0, 0.06, -0.1, id=1)  # 0.12 m/s towards the path
+    walking = MovingObstacle(6.0, 4.0, 0.0, 0.0, -0.3, id=2)
+    planned = mpc._as_planned(ObstacleSet([noisy, walking])).obstacles
+    assert (planned[0].vx, planned[0].vy) == (0.0, 0.0) and (planned[0].x, planned[0].y) == (3.0, 4.0)
+    assert (planned[1].vx, planned[1].vy) == (0.0, -0.3)
+    assert mpc._as_planned(ObstacleSet([walking])).obstacles[0] is walking
+
+
+def _corridor():
+    """A 1.4 m corridor along x (walls y < 0.1 and y > 1.5), 12 m long: room for the 1.2 m
+    diagonal of the body to turn in place, not to drive round a sharp turn."""
+    data = np.zeros((16, 120), np.int8)
+    data[0, :] = data[15, :] = 100
+    return GridMap(data, 0.1)
+
+
+def test_stopped_across_a_corridor_turns_onto_the_path_and_drives_on():
+    """Stopped at 0.45 rad to the corridor with the front-right corner 0.1 m from the wall
+    (where a turn at a gap leaves the body): every plan that drives forward while turning
+    grazes the wall. The fallback turns in place onto the path, then the plan drives on;
+    without it the robot stays stopped."""
+    grid = _corridor()
+    start, goal = (7.0, 0.75, math.pi + 0.45), (4.0, 0.8)
+    moved = {}
+    for align, seconds in ((0.35, 14.0), (0.0, 8.0)):
+        p = create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": {"align_angle": align}})
+        r = run_episode(p, grid, start, goal, [], FOLDED, max_time=seconds)
+        assert not r.collided, r.message
+        moved[align] = start[0] - r.trajectory[-1, 1]
+    assert moved[0.35] > 2.7 and moved[0.0] < 1.0, moved

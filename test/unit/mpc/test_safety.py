@@ -85,13 +85,13 @@ def test_braking_is_kept_when_no_walker_threatens(mpc):
     X = mpc.exec.rollout(x0, U)
     verdict = mpc.safety.check(X, ObstacleSet())
     fb = mpc._fallback(x0, U, X, verdict, "solver_failed", 0.0, 0.0, ObstacleSet())
-    assert fb.status == "solver_failed:braking" and fb.u0[0] < 0 and fb.v_lo is None
+    assert fb.status == "solver_failed:braking" and fb.u0[0] < 0 and fb.limits is None
 
 
 def test_an_unavoidable_walker_is_met_as_late_as_possible(mpc):
     grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
     x0 = np.array([3.0, 3.0, 0.0, 0.0])
-    walker = ObstacleSet([MovingObstacle(3.0, 5.5, -math.pi / 2, 0.0, -1.0)])  # 1.8 s away: too soon to escape
+    walker = ObstacleSet([MovingObstacle(3.0, 4.9, -math.pi / 2, 0.0, -1.0)])  # 1.2 s away: too soon even at the base's limits
     mpc.reset()
     mpc.safety.prepare(grid, x0[:2])
     braking = mpc.safety.check(mpc.exec.rollout(x0, mpc.exec.braking(x0), n_plan=0), walker)
@@ -128,3 +128,26 @@ def test_the_desired_speed_drops_next_to_a_person_and_recovers_away_from_them(mp
     assert at(c.people_near - 0.1) == pytest.approx(c.people_speed)
     assert c.people_speed < at(0.5 * (c.people_near + c.people_far)) < c.speed
     assert at(c.people_far + 0.1) == c.speed == mpc._cautious_speed(x0, ObstacleSet())
+
+
+def test_an_escape_uses_the_base_limits_where_the_comfort_limits_are_too_slow(mpc):
+    """A 1 m/s walker 1.8 s from a stopped robot: within the planner's comfort limits
+    (0.5 m/s², 0.5 m/s) every escape is still reached; within the base's (2 m/s², 1 m/s,
+    backing at 0.5 m/s) one keeps clear, and the command it sends is beyond the comfort
+    limits."""
+    grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
+    x0 = np.array([3.0, 3.0, 0.0, 0.0])
+    walker = ObstacleSet([MovingObstacle(3.0, 5.5, -math.pi / 2, 0.0, -1.0)])
+    safe = {}
+    for name, cfg in (("comfort", MPCConfig(evade_speed=0.5, evade_accel=0.5, evade_yaw_rate=1.0,
+                                            evade_reverse_speed=0.3)), ("base", MPCConfig())):
+        m = NPFieldMPC(cfg, mpc.pot, FOLDED)
+        m.safety.prepare(grid, x0[:2])
+        U = np.zeros((10, 2))
+        X = m.exec.rollout(x0, U)
+        fb = m._fallback(x0, U, X, m.safety.check(X, walker), "unsafe_plan", 0.0, 0.0, walker)
+        safe[name] = fb.verdict.safe
+        if name == "base":
+            assert fb.status.startswith("unsafe_plan:evade_") and fb.limits is not None
+            assert abs(fb.u0[0]) > cfg.limits.a_max  # harder than the comfort limits allow
+    assert safe == {"comfort": False, "base": True}, safe

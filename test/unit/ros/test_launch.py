@@ -88,6 +88,11 @@ def test_octomap_file_reaches_both_costmaps_with_the_footprints_band():
     for costmap in ("global_costmap", "local_costmap"):
         assert params["/move_base/%s/static/octomap_file" % costmap] == "/maps/office.bt"
         assert params["/move_base/%s/footprint_height_band" % costmap] == bands["husky_arm"]
+    # The tracker too, with its base band whatever the footprint (the laser's plane).
+    assert params["/obstacle_tracker/octomap_file"] == "/maps/office.bt"
+    assert params["/obstacle_tracker/octomap_footprint"] == "husky_folded"
+    _, params = _load("husky_npfield.launch")
+    assert params["/obstacle_tracker/octomap_file"] == ""  # the map topic
     _, params = _load("move_base.launch")
     assert params["/move_base/local_costmap/static/octomap_file"] == ""  # the map topic
     assert params["/move_base/local_costmap/footprint_height_band"] == bands["husky_folded"]
