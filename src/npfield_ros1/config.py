@@ -22,14 +22,21 @@ class ConfigError(NPFieldError, ValueError):
     """A configuration file or mapping that does not match its dataclass."""
 
 
+def load_yaml(path: Union[str, Path], error=None, what: str = "config file"):
+    """The parsed YAML of ``path``; a missing file or bad YAML raises ``error`` (default
+    ConfigError) naming the path. Each caller checks the structure it expects."""
+    path, error = Path(path), error or ConfigError
+    try:
+        return yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise error("%s: %s not found" % (path, what)) from None
+    except yaml.YAMLError as exc:
+        raise error("%s: not valid YAML (%s)" % (path, exc)) from None
+
+
 def read_yaml(path: Union[str, Path]) -> dict:
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError("%s: config file not found" % path) from None
-    except yaml.YAMLError as exc:
-        raise ConfigError("%s: not valid YAML (%s)" % (path, exc)) from None
+    data = load_yaml(path)
     if data is None:
         return {}
     if not isinstance(data, dict):

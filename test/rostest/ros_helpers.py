@@ -1,10 +1,21 @@
 """Shared pieces of the rostest scripts: a subscriber that keeps every message with its
-arrival time and waits for a predicate."""
+arrival time and waits for a predicate, and a move_base goal."""
 
+import math
 import threading
 import time
 
 import rospy
+from move_base_msgs.msg import MoveBaseGoal
+
+
+def move_base_goal(x, y, yaw, frame="map"):
+    """A MoveBaseGoal at (x, y) with heading ``yaw`` in ``frame``, stamped now."""
+    g = MoveBaseGoal()
+    g.target_pose.header.frame_id, g.target_pose.header.stamp = frame, rospy.Time.now()
+    g.target_pose.pose.position.x, g.target_pose.pose.position.y = x, y
+    g.target_pose.pose.orientation.z, g.target_pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return g
 
 
 class Latest:
@@ -22,16 +33,7 @@ class Latest:
 
     def wait(self, pred=lambda m: True, timeout=10.0):
         """The newest message satisfying ``pred``, waiting up to ``timeout`` s (None if none)."""
-        end = time.time() + timeout
-        with self.cond:
-            while not rospy.is_shutdown():
-                for m in reversed(self.msgs):
-                    if pred(m):
-                        return m
-                left = end - time.time()
-                if left <= 0:
-                    return None
-                self.cond.wait(min(left, 0.2))
+        return self.wait_after(-math.inf, pred, timeout)
 
     def wait_after(self, t, pred=lambda m: True, timeout=10.0):
         """The newest message that arrived after wall time ``t`` and satisfies ``pred``."""

@@ -4,7 +4,6 @@ prefixed husky1/ and husky2/). Each move_base gets its own goal through its own
 SimpleActionClient; both SUCCEEDED without a ground-truth collision, and each robot's
 frames hang under the shared map frame without crossing over."""
 
-import math
 import time
 import unittest
 
@@ -14,18 +13,12 @@ import rostest
 import tf2_ros
 import yaml
 from actionlib_msgs.msg import GoalStatus
-from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from move_base_msgs.msg import MoveBaseAction
 from std_msgs.msg import Bool
 
+from ros_helpers import move_base_goal
+
 ROBOTS = ("husky1", "husky2")
-
-
-def goal(x, y, yaw):
-    g = MoveBaseGoal()
-    g.target_pose.header.frame_id, g.target_pose.header.stamp = "map", rospy.Time.now()
-    g.target_pose.pose.position.x, g.target_pose.pose.position.y = x, y
-    g.target_pose.pose.orientation.z, g.target_pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-    return g
 
 
 class TestFleet(unittest.TestCase):
@@ -47,8 +40,8 @@ class TestFleet(unittest.TestCase):
         self.assertFalse(frames & {"base_link", "odom", "front_laser"}, "unprefixed frames: %s" % sorted(frames))
         time.sleep(3.0)
         # Different goals (the default scene's start is (2, 6)): one south-east past the walkers' tracks, one east.
-        clients["husky1"].send_goal(goal(7.0, 2.0, 0.0))
-        clients["husky2"].send_goal(goal(4.0, 6.0, 0.0))
+        clients["husky1"].send_goal(move_base_goal(7.0, 2.0, 0.0))
+        clients["husky2"].send_goal(move_base_goal(4.0, 6.0, 0.0))
         for r, c in clients.items():
             self.assertTrue(c.wait_for_result(rospy.Duration(120.0)), "%s: no result" % r)
             self.assertEqual(c.get_state(), GoalStatus.SUCCEEDED, "%s: %s" % (r, c.get_goal_status_text()))

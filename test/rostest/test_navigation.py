@@ -34,7 +34,7 @@ import rostest
 from actionlib_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist
-from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from move_base_msgs.msg import MoveBaseAction
 from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid, Odometry
 from nav_msgs.srv import GetPlan
@@ -44,16 +44,7 @@ from visualization_msgs.msg import MarkerArray
 
 from npfield_ros1.msg import DynamicObstacleArray, NavigationStats
 from npfield_ros1.ros.conversions import obstacle_from_msg
-from ros_helpers import Latest
-
-
-def goal(x, y, yaw, frame="map"):
-    g = MoveBaseGoal()
-    g.target_pose.header.frame_id = frame
-    g.target_pose.header.stamp = rospy.Time.now()
-    g.target_pose.pose.position.x, g.target_pose.pose.position.y = x, y
-    g.target_pose.pose.orientation.z, g.target_pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-    return g
+from ros_helpers import Latest, move_base_goal
 
 
 class Collisions:
@@ -188,7 +179,7 @@ class TestNavigation(unittest.TestCase):
         t0 = time.time()
         # South-east past the end of walker 1's track (the robot's path crosses it), a goal at least
         # 2 m from every walker's track: a robot standing at its goal cannot be walked into.
-        self.client.send_goal(goal(7.0, 2.0, 0.0))
+        self.client.send_goal(move_base_goal(7.0, 2.0, 0.0))
         # cmd_vel at controller_frequency while it drives (after it has started).
         moved = self.cmd.wait(lambda m: abs(m.linear.x) > 0.05, timeout=20.0)
         with self.stats.lock:
@@ -224,7 +215,7 @@ class TestNavigation(unittest.TestCase):
         self._wait_plannable(7.0, 2.0)
         contacts = self._contacts_now()
         t0 = time.time()
-        done, _, _ = self._run(goal(7.0, 2.0, 0.0), 90.0)
+        done, _, _ = self._run(move_base_goal(7.0, 2.0, 0.0), 90.0)
         elapsed = time.time() - t0
         self._assert_arrived_safely(done, 90.0, contacts)
         rospy.loginfo("navigation: %s reached the goal in %.1f s, minimum clearance %.3f m" % (
@@ -262,7 +253,7 @@ class TestNavigation(unittest.TestCase):
         contacts = self._contacts_now()
         start = self.collisions.pose.pose.position
         t0 = time.time()
-        done, _, _ = self._run(goal(gx, gy, gyaw), limit)
+        done, _, _ = self._run(move_base_goal(gx, gy, gyaw), limit)
         elapsed = time.time() - t0
         self._assert_arrived_safely(done, limit, contacts)
         # Through the doorway: the ground-truth track crosses the wall's line inside it.
@@ -289,7 +280,7 @@ class TestNavigation(unittest.TestCase):
         # A goal back towards the start: the new limit holds from the first command on.
         fastest = [0.0]
         sub = rospy.Subscriber("/cmd_vel", Twist, lambda m: fastest.__setitem__(0, max(fastest[0], m.linear.x)))
-        self.client.send_goal(goal(3.0, 6.0, math.pi))
+        self.client.send_goal(move_base_goal(3.0, 6.0, math.pi))
         self.assertIsNotNone(self.cmd.wait(lambda m: m.linear.x > 0.05, timeout=20.0), "the robot never moved")
         time.sleep(6.0)
         self.client.cancel_goal()
@@ -334,14 +325,14 @@ class TestNavigation(unittest.TestCase):
         # An in-wall goal (the hall's south wall, y 0.2-0.5 m), one outside the map, and one
         # Theta* cannot reach (closer to the wall than half the robot's width: no plan within
         # planner_patience, after the recovery behaviours): ABORTED with the reason.
-        done, state, text = self._run(goal(6.0, 0.35, 0.0), 10.0)
+        done, state, text = self._run(move_base_goal(6.0, 0.35, 0.0), 10.0)
         self.assertTrue(done)
         self.assertEqual(state, GoalStatus.ABORTED, text)
         self.assertIn("occupied", text)
-        done, state, text = self._run(goal(40.0, 6.0, 0.0), 10.0)
+        done, state, text = self._run(move_base_goal(40.0, 6.0, 0.0), 10.0)
         self.assertEqual(state, GoalStatus.ABORTED, text)
         self.assertIn("outside", text)
-        done, state, text = self._run(goal(6.0, 0.62, 0.0), 20.0)
+        done, state, text = self._run(move_base_goal(6.0, 0.62, 0.0), 20.0)
         self.assertEqual(state, GoalStatus.ABORTED, text)
         self.assertIn("no plan within planner_patience", text)
         rospy.loginfo("navigation: unreachable goal aborted: %s" % text)
@@ -349,10 +340,10 @@ class TestNavigation(unittest.TestCase):
         # Preempt: a second goal replaces the first, which ends PREEMPTED.
         first = actionlib.SimpleActionClient("move_base", MoveBaseAction)
         first.wait_for_server(rospy.Duration(5.0))
-        first.send_goal(goal(9.0, 9.0, 0.0))
+        first.send_goal(move_base_goal(9.0, 9.0, 0.0))
         self.assertIsNotNone(self.cmd.wait(lambda m: abs(m.linear.x) > 0.05 or abs(m.angular.z) > 0.05,
                                            timeout=20.0), "the robot never moved for the first goal")
-        self.client.send_goal(goal(9.0, 3.0, 0.0))
+        self.client.send_goal(move_base_goal(9.0, 3.0, 0.0))
         self.assertTrue(first.wait_for_result(rospy.Duration(5.0)))
         self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)
         self.assertIsNotNone(self.cmd.wait(lambda m: abs(m.linear.x) > 0.05, timeout=20.0))
@@ -405,7 +396,7 @@ class TestNavigation(unittest.TestCase):
                     st.name.endswith("navigation") and pred(st) for st in a.status)
             return ok
 
-        self.client.send_goal(goal(7.0, 2.0, 0.0))
+        self.client.send_goal(move_base_goal(7.0, 2.0, 0.0))
         self.assertIsNotNone(self.cmd.wait(lambda m: abs(m.linear.x) > 0.05, timeout=30.0), "the robot never moved")
         # The tracker dies: the robot goes on (walkers stay costmap cells) with a WARN.
         t_kill = rospy.get_time()

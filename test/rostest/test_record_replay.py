@@ -13,7 +13,6 @@ navigation node in replay/ takes the recorded goal and publishes its own command
 """
 
 import json
-import math
 import os
 import shutil
 import signal
@@ -27,18 +26,12 @@ import rosnode
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
-from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from move_base_msgs.msg import MoveBaseAction
+
+from ros_helpers import move_base_goal
 
 PLANNER = "npfield_ros1/NPFieldDynamicMLP"
 PLAYBACK_PORT = 11655
-
-
-def _goal(x, y, yaw):
-    g = MoveBaseGoal()
-    g.target_pose.header.frame_id, g.target_pose.header.stamp = "map", rospy.Time.now()
-    g.target_pose.pose.position.x, g.target_pose.pose.position.y = x, y
-    g.target_pose.pose.orientation.z, g.target_pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-    return g
 
 
 class TestRecordReplay(unittest.TestCase):
@@ -50,7 +43,7 @@ class TestRecordReplay(unittest.TestCase):
         assert client.wait_for_server(rospy.Duration(60.0)), "no move_base action server"
         rospy.wait_for_message("/move_base/local_costmap/costmap", rospy.AnyMsg, timeout=30.0)
         time.sleep(1.0)  # the recorder's subscriptions
-        client.send_goal(_goal(4.0, 6.0, 0.0))
+        client.send_goal(move_base_goal(4.0, 6.0, 0.0))
         cls.done = client.wait_for_result(rospy.Duration(45.0))
         cls.state = client.get_state()
         time.sleep(0.5)  # the result into the bag

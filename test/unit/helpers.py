@@ -72,3 +72,15 @@ def brute_footprint_potential(grid, res, poly, pose, w1=1 / math.pi, w2=0.5):
     return best
 
 
+def load_launch(name, *args):
+    """(nodes by full name, parameter values) of ``launch/<name>`` as roslaunch's parser
+    reads it with ``args`` (``arg:=value``); remappings as tuples."""
+    import roslaunch.config
+    import roslaunch.xmlloader
+
+    config = roslaunch.config.ROSLaunchConfig()
+    roslaunch.xmlloader.XmlLoader().load(str(REPO / "launch" / name), config, argv=list(args), verbose=False)
+    nodes = {(n.namespace.rstrip("/") + "/" + n.name): n for n in config.nodes}
+    for n in nodes.values():
+        n.remap_args = [tuple(r) for r in n.remap_args]
+    return nodes, {k: p.value for k, p in config.params.items()}

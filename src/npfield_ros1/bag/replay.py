@@ -33,6 +33,7 @@ from npfield_ros1.bag.state import RecordedState
 from npfield_ros1.bag.stream import BagStream
 from npfield_ros1.bag.topics import check, find_namespace, register_types, resolve
 from npfield_ros1.config import ConfigError
+from npfield_ros1.planners.base import plan_dt
 
 OBSTACLE_MODES = ("recorded", "tracker", "none")
 COLUMNS = ("t", "stamp", "x", "y", "yaw", "v_recorded", "w_recorded", "v", "w", "replan_s", "replan_recorded_s",
@@ -96,16 +97,6 @@ def _seed(seed: int) -> None:
         torch.set_num_threads(1)  # one thread: the same sums in the same order on every run
 
 
-def _plan_dt(planner) -> float:
-    """Seconds between the plugin's predicted poses (its stage)."""
-    cfg = getattr(planner, "cfg", None)
-    for section in ("mpc", "mppi", "ciao"):
-        dt = getattr(getattr(cfg, section, None), "dt", None)
-        if dt:
-            return float(dt)
-    return 0.5
-
-
 def _planners(cfg: ReplayConfig):
     from npfield_ros1.config import read_yaml
     from npfield_ros1.geometry.polygon import DEFAULT_FOOTPRINTS, load_footprints
@@ -139,7 +130,7 @@ class Replayer:
         self.connections = [c for role in used for c in roles.get(role, ())]
         register_types(store, self.connections, path)  # before the planner loads: a bad bag fails at once
         self.global_planner, self.planner, self.footprint = _planners(cfg)
-        self.dt = _plan_dt(self.planner)
+        self.dt = plan_dt(self.planner)
         self.has_plan, self.need_plan, self.last_plan_try = False, False, -math.inf
         self.cmd = (math.nan, math.nan)  # the newest recorded command
         self.rows, self.statuses, self.plans, self.skipped = [], [], [], Counter()

@@ -12,8 +12,8 @@ from pathlib import Path
 from typing import Dict, Sequence, Union
 
 import numpy as np
-import yaml
 
+from npfield_ros1.config import load_yaml
 from npfield_ros1.geometry.errors import GeometryError
 from npfield_ros1.resources import config_file
 
@@ -179,12 +179,7 @@ class Footprint:
 def load_footprints(path: Union[str, Path]) -> Dict[str, Footprint]:
     """Read a footprints YAML (``footprints: {name: [[x, y], ...]}``), validating each."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise GeometryError("%s: footprint file not found" % path) from None
-    except yaml.YAMLError as exc:
-        raise GeometryError("%s: not valid YAML (%s)" % (path, exc)) from None
+    data = load_yaml(path, GeometryError, "footprint file")
     if not isinstance(data, dict) or not isinstance(data.get("footprints"), dict) or not data["footprints"]:
         raise GeometryError("%s: missing field 'footprints' (a mapping of name -> polygon)" % path)
     out = {}

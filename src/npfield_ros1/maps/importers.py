@@ -10,8 +10,8 @@ from typing import Optional
 
 import cv2
 import numpy as np
-import yaml
 
+from npfield_ros1.config import load_yaml
 from npfield_ros1.maps.errors import MapError
 from npfield_ros1.maps.gridmap import FREE, OCCUPIED, UNKNOWN, GridMap, resample
 
@@ -115,12 +115,7 @@ def load_image_map(path, resolution: float, target_resolution: Optional[float] =
 def load_map_server(yaml_path, target_resolution: Optional[float] = None) -> GridMap:
     """A ROS ``map_server`` map: YAML with image, resolution, origin, negate, occupied_thresh, free_thresh."""
     yaml_path = Path(yaml_path)
-    try:
-        meta = yaml.safe_load(yaml_path.read_text())
-    except FileNotFoundError:
-        raise MapError("%s: file not found" % yaml_path) from None
-    except yaml.YAMLError as exc:
-        raise MapError("%s: not valid YAML (%s)" % (yaml_path, exc)) from None
+    meta = load_yaml(yaml_path, MapError, "file")
     if not isinstance(meta, dict):
         raise MapError("%s: expected a mapping of map_server fields" % yaml_path)
     for key in ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh"):

@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Dict, Optional, Tuple, Union
 
 import numpy as np
-import yaml
 
+from npfield_ros1.config import load_yaml
 from npfield_ros1.maps.errors import MapError
 from npfield_ros1.maps.gridmap import MAX_CELLS, GridMap
 
@@ -99,12 +99,7 @@ class HeightBand:
 def footprint_bands(path: Union[str, Path]) -> Dict[str, HeightBand]:
     """The ``height_bands`` of a footprints YAML (``config/footprints.yaml``): name -> band."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise MapError("%s: footprint file not found" % path) from None
-    except yaml.YAMLError as exc:
-        raise MapError("%s: not valid YAML (%s)" % (path, exc)) from None
+    data = load_yaml(path, MapError, "footprint file")
     bands = data.get("height_bands") if isinstance(data, dict) else None
     if not isinstance(bands, dict) or not bands:
         raise MapError("%s: missing field 'height_bands' (a mapping of footprint name -> [z_min, z_max])" % path)

@@ -9,9 +9,10 @@ BaseGlobalPlanner / BaseLocalPlanner), resolved by name from config:
 | ``npfield_ros1/NPFieldGPT`` etc. | local | the neural-potential MPC |
 """
 
-from npfield_ros1.planners.base import GlobalPlanner, LocalPlanner, PlanResult, RobotState, VelocityCommand, World
+from npfield_ros1.planners.base import (GlobalPlanner, LocalPlanner, PlanResult, RobotState, VelocityCommand, World,
+                                        plan_dt)
 from npfield_ros1.planners.errors import PlannerError
 from npfield_ros1.planners.registry import create_planner, known_planners, planner_config, register
 
-__all__ = ["GlobalPlanner", "LocalPlanner", "PlanResult", "PlannerError", "RobotState", "VelocityCommand", "World",
+__all__ = ["plan_dt", "GlobalPlanner", "LocalPlanner", "PlanResult", "PlannerError", "RobotState", "VelocityCommand", "World",
            "create_planner", "known_planners", "planner_config", "register"]

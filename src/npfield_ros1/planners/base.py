@@ -75,3 +75,15 @@ class LocalPlanner(abc.ABC):
     @abc.abstractmethod
     def is_goal_reached(self, state: RobotState) -> bool:
         ...
+
+
+def plan_dt(planner) -> float:
+    """Seconds between the poses of a local plugin's predicted plan (its stage), for
+    drawing the walkers' predicted boxes at the same times; 0.5 s (the models' step) if the
+    plugin's config does not say."""
+    cfg = getattr(planner, "cfg", None)
+    for section in ("mpc", "mppi", "ciao"):
+        dt = getattr(getattr(cfg, section, None), "dt", None)
+        if dt:
+            return float(dt)
+    return 0.5

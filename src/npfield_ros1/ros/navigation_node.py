@@ -30,6 +30,7 @@ from std_srvs.srv import Empty, EmptyResponse
 from npfield_ros1.msg import NavigationStats
 from npfield_ros1.navigation import ABORTED, SUCCEEDED, NavigationError, Navigator, create_planners
 from npfield_ros1.navigation.recovery import STOP
+from npfield_ros1.planners import plan_dt
 from npfield_ros1.resources import config_file
 from npfield_ros1.ros.navigation_config import NavigationNodeConfig, read_config
 from npfield_ros1.ros.navigation_inputs import INPUT_ERRORS, NavigationInputs
@@ -37,17 +38,6 @@ from npfield_ros1.ros.navigation_io import GoalReader, path_msg
 from npfield_ros1.ros.navigation_reconfigure import LiveTuning
 from npfield_ros1.ros.navigation_viz import horizon_markers, potential_msg
 from npfield_ros1.ros.node import Rejections, diagnostics, publish, shutting_down
-
-
-def _plan_dt(planner) -> float:
-    """Seconds between the local plan's poses (the plugin's stage), for drawing the
-    walkers' predicted boxes at the same times; 0.5 s (the models' step) if unknown."""
-    cfg = getattr(planner, "cfg", None)
-    for section in ("mpc", "mppi", "ciao"):
-        dt = getattr(getattr(cfg, section, None), "dt", None)
-        if dt:
-            return float(dt)
-    return 0.5
 
 
 class NavigationNode:
@@ -71,7 +61,7 @@ class NavigationNode:
         self.pub_horizon = rospy.Publisher("~horizon", MarkerArray, queue_size=1)
         self.pub_potential = rospy.Publisher("~potential", OccupancyGrid, queue_size=1, latch=True)
         self.local_planner = local_planner
-        self.plan_dt = _plan_dt(local_planner)
+        self.plan_dt = plan_dt(local_planner)
         # Live tuning where the plugin offers it (the NPField plugins), as ~<LocalPlanner>.
         self.tuning = LiveTuning(local_planner, "~" + short) if hasattr(local_planner, "reconfigure") else None
         self.server = actionlib.ActionServer(self.name, MoveBaseAction, self.on_goal, self.on_cancel, auto_start=False)

@@ -4,7 +4,7 @@ starts and sets. The footprint files agree with config/footprints.yaml."""
 import pytest
 import yaml
 
-from helpers import REPO
+from helpers import REPO, load_launch
 
 
 def _polygon_key(poly):
@@ -23,20 +23,8 @@ def test_the_costmap_footprints_are_the_package_footprints():
     assert _polygon_key(arm) == _polygon_key(fps["husky_arm"])
 
 
-def _load(name, *args):
-    import roslaunch.config
-    import roslaunch.xmlloader
-
-    config = roslaunch.config.ROSLaunchConfig()
-    roslaunch.xmlloader.XmlLoader().load(str(REPO / "launch" / name), config, argv=list(args), verbose=False)
-    nodes = {(n.namespace.rstrip("/") + "/" + n.name): n for n in config.nodes}
-    for n in nodes.values():
-        n.remap_args = [tuple(r) for r in n.remap_args]
-    return nodes, {k: p.value for k, p in config.params.items()}
-
-
 def test_husky_launch_defaults_publish_to_twist_mux_external_input():
-    nodes, params = _load("husky_npfield.launch")
+    nodes, params = load_launch("husky_npfield.launch")
     assert set(nodes) == {"/move_base", "/move_base/global_costmap", "/move_base/local_costmap", "/obstacle_tracker"}
     assert ("cmd_vel", "cmd_vel") in nodes["/move_base"].remap_args
     assert params["/move_base/base_local_planner"] == "npfield_ros1/NPFieldGPT"
@@ -44,7 +32,7 @@ def test_husky_launch_defaults_publish_to_twist_mux_external_input():
 
 
 def test_husky_launch_arguments():
-    nodes, params = _load("husky_npfield.launch", "footprint:=outstretched", "shim:=true", "record:=true",
+    nodes, params = load_launch("husky_npfield.launch", "footprint:=outstretched", "shim:=true", "record:=true",
                           "map_source:=rtabmap", "local_planner:=npfield_ros1/NPFieldDynamicMLP", "ns:=husky1",
                           "tf_prefix:=husky1/")
     arm = _polygon_key(_footprints()["husky_arm"])
@@ -67,8 +55,8 @@ def test_husky_launch_arguments():
 def test_two_simulated_huskies_under_one_master_keep_apart():
     """What the fleet set-up needs: one sim_navigation.launch per robot, each under its
     namespace with prefixed frames; no node, parameter or frame is shared but the map's."""
-    a_nodes, a = _load("sim_navigation.launch", "ns:=husky1", "tf_prefix:=husky1/")
-    b_nodes, b = _load("sim_navigation.launch", "ns:=husky2", "tf_prefix:=husky2/")
+    a_nodes, a = load_launch("sim_navigation.launch", "ns:=husky1", "tf_prefix:=husky1/")
+    b_nodes, b = load_launch("sim_navigation.launch", "ns:=husky2", "tf_prefix:=husky2/")
     assert not set(a_nodes) & set(b_nodes) and not set(a) & set(b)
     assert all(n.startswith("/husky1/") for n in a_nodes)
     assert a["/husky1/husky_sim/odom_frame"] == "husky1/odom" and a["/husky1/husky_sim/base_frame"] == "husky1/base_link"
@@ -78,21 +66,21 @@ def test_two_simulated_huskies_under_one_master_keep_apart():
 
 @pytest.mark.parametrize("name", ["move_base.launch", "sim_navigation.launch", "costmaps.launch", "tracker.launch"])
 def test_every_launch_file_loads_with_its_defaults(name):
-    nodes, _ = _load(name)
+    nodes, _ = load_launch(name)
     assert nodes
 
 
 def test_octomap_file_reaches_both_costmaps_with_the_footprints_band():
     bands = yaml.safe_load((REPO / "config" / "footprints.yaml").read_text())["height_bands"]
-    _, params = _load("husky_npfield.launch", "octomap_file:=/maps/office.bt", "footprint:=outstretched")
+    _, params = load_launch("husky_npfield.launch", "octomap_file:=/maps/office.bt", "footprint:=outstretched")
     for costmap in ("global_costmap", "local_costmap"):
         assert params["/move_base/%s/static/octomap_file" % costmap] == "/maps/office.bt"
         assert params["/move_base/%s/footprint_height_band" % costmap] == bands["husky_arm"]
     # The tracker too, with its base band whatever the footprint (the laser's plane).
     assert params["/obstacle_tracker/octomap_file"] == "/maps/office.bt"
     assert params["/obstacle_tracker/octomap_footprint"] == "husky_folded"
-    _, params = _load("husky_npfield.launch")
+    _, params = load_launch("husky_npfield.launch")
     assert params["/obstacle_tracker/octomap_file"] == ""  # the map topic
-    _, params = _load("move_base.launch")
+    _, params = load_launch("move_base.launch")
     assert params["/move_base/local_costmap/static/octomap_file"] == ""  # the map topic
     assert params["/move_base/local_costmap/footprint_height_band"] == bands["husky_folded"]

@@ -7,20 +7,7 @@ import os
 
 import pytest
 
-from helpers import REPO
-
-
-def _load(name, *args):
-    """(nodes by full name, parameters) of a launch file as roslaunch's parser reads it."""
-    import roslaunch.config
-    import roslaunch.xmlloader
-
-    config = roslaunch.config.ROSLaunchConfig()
-    roslaunch.xmlloader.XmlLoader().load(str(REPO / "launch" / name), config, argv=list(args), verbose=False)
-    nodes = {(n.namespace.rstrip("/") + "/" + n.name): n for n in config.nodes}
-    for n in nodes.values():
-        n.remap_args = [tuple(r) for r in n.remap_args]
-    return nodes, {k: p.value for k, p in config.params.items()}
+from helpers import load_launch
 
 
 def _topics(node):
@@ -30,8 +17,8 @@ def _topics(node):
 
 
 def test_the_robot_and_the_simulation_record_the_same_topics():
-    robot, _ = _load("husky_npfield.launch", "record:=true", "local_planner:=npfield_ros1/NPFieldDynamicMLP")
-    sim, _ = _load("sim_navigation.launch", "record:=true", "local_planner:=npfield_ros1/NPFieldDynamicMLP",
+    robot, _ = load_launch("husky_npfield.launch", "record:=true", "local_planner:=npfield_ros1/NPFieldDynamicMLP")
+    sim, _ = load_launch("sim_navigation.launch", "record:=true", "local_planner:=npfield_ros1/NPFieldDynamicMLP",
                    "record_dir:=/tmp/bags", "bag_prefix:=run")
     r_dir, r_prefix, r_topics = _topics(robot["/record"])
     s_dir, s_prefix, s_topics = _topics(sim["/record"])
@@ -50,14 +37,14 @@ def test_the_robot_and_the_simulation_record_the_same_topics():
 
 
 def test_no_recorder_without_record():
-    nodes, _ = _load("husky_npfield.launch")
+    nodes, _ = load_launch("husky_npfield.launch")
     assert "/record" not in nodes
-    nodes, _ = _load("sim_navigation.launch")
+    nodes, _ = load_launch("sim_navigation.launch")
     assert "/record" not in nodes
 
 
 def test_a_namespaced_robot_records_in_its_namespace():
-    nodes, _ = _load("sim_navigation.launch", "record:=true", "ns:=husky1", "tf_prefix:=husky1/")
+    nodes, _ = load_launch("sim_navigation.launch", "record:=true", "ns:=husky1", "tf_prefix:=husky1/")
     rec = nodes["/husky1/record"]
     topics = _topics(rec)[2]
     assert rec.namespace == "/husky1/" and "/husky1/move_base/stats" in topics and "/tf" in topics
@@ -66,7 +53,7 @@ def test_a_namespaced_robot_records_in_its_namespace():
 
 
 def test_playback_runs_the_stack_in_replay_on_the_recorded_topics():
-    nodes, params = _load("playback.launch", "bag:=/tmp/run.bag")
+    nodes, params = load_launch("playback.launch", "bag:=/tmp/run.bag")
     assert params["/use_sim_time"] is True
     assert {"/replay/move_base", "/replay/move_base/global_costmap", "/replay/move_base/local_costmap",
             "/player"} == set(nodes)
@@ -88,7 +75,7 @@ def test_playback_runs_the_stack_in_replay_on_the_recorded_topics():
 
 
 def test_playback_with_the_tracker_on_the_recorded_scans():
-    nodes, _ = _load("playback.launch", "bag:=/tmp/run.bag", "tracker:=true")
+    nodes, _ = load_launch("playback.launch", "bag:=/tmp/run.bag", "tracker:=true")
     assert "/replay/obstacle_tracker" in nodes
     assert "/replay/obstacles" not in dict(nodes["/replay/move_base"].remap_args)
     assert dict(nodes["/replay/obstacle_tracker"].remap_args)["/replay/front/scan"] == "/front/scan"

@@ -12,7 +12,7 @@ import re
 import pytest
 import yaml
 
-from helpers import REPO
+from helpers import REPO, load_launch
 
 RVIZ = REPO / "rviz" / "npfield.rviz"
 # RViz (ROS 1) display class -> the message type it subscribes to; a display class not
@@ -104,18 +104,14 @@ def _resolve(name, node):
 @pytest.fixture(scope="module")
 def stack():
     """(nodes by name, published and subscribed (glob, type) per node name, the local planner)."""
-    import roslaunch.config
-    import roslaunch.xmlloader
-
-    config = roslaunch.config.ROSLaunchConfig()
-    roslaunch.xmlloader.XmlLoader().load(str(REPO / "launch" / "sim_navigation.launch"), config, verbose=False)
-    nodes = {n.name: n for n in config.nodes if n.package == "npfield_ros1"}
+    launched, params = load_launch("sim_navigation.launch")
+    nodes = {n.name: n for n in launched.values() if n.package == "npfield_ros1"}
     assert {"husky_sim", "obstacle_tracker", "move_base", "global_costmap", "local_costmap"} <= set(nodes)
     pubs, subs = {}, {}
     for name, node in nodes.items():
         pubs[name] = {(_resolve(g, node), t) for g, t in _calls(node.type, "Publisher") if g != "*"}
         subs[name] = {(_resolve(g, node), t) for g, t in _calls(node.type, "Subscriber") if g != "*"}
-    planner = config.params["/move_base/base_local_planner"].value.split("/")[-1]
+    planner = params["/move_base/base_local_planner"].split("/")[-1]
     return nodes, pubs, subs, planner
 
 
