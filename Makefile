@@ -21,7 +21,7 @@ APT_PACKAGES := python3-venv python3-rospy python3-rostest python3-rosbag python
 RUN := source $(WS)/devel/setup.bash && export PATH=$(VENV)/bin:$$PATH ROS_HOME=$(ROOT)/.ws/ros_home &&
 DEMO_DIR := $(ROOT)/out/demo_dataset
 
-.PHONY: setup apt venv ws demo demo-offline test test-unit test-install test-ros bench bench-scenarios train train-mlps finetune-speed clean
+.PHONY: setup apt venv ws demo demo-offline test test-unit test-integration test-install test-ros bench bench-scenarios train train-mlps finetune-speed clean
 
 setup: apt venv ws
 
@@ -66,10 +66,15 @@ demo-offline: setup
 	$(RUN) npfield demo --planner npfield_ros1/NPFieldDynamicMLP --scenario corridor_crossing --out $(ROOT)/out/demo_episode.png
 	@echo "demo: dataset picture out/demo_dataset.png, closed-loop episode out/demo_episode.png"
 
-test: setup test-unit test-install test-ros
+test: setup test-unit test-integration test-install test-ros
 
 test-unit:
 	$(RUN) python -m pytest -q test/unit
+
+# Closed-loop episodes of the baselines and the scenario benchmark end to end: no master,
+# but tens of seconds each, so outside the unit tier (about 1 min).
+test-integration:
+	$(RUN) python -m pytest -q test/integration
 
 # catkin_make install into a temporary prefix, then the installed package alone: weights,
 # config and messages found there, sim_stack.launch started from it (about 40 s).
