@@ -18,3 +18,4 @@ tracker:
   measurement_noise: 0.05
   confirm_hits: 3
   max_coast: 1.5
+  max_coast_unseen: 4.0

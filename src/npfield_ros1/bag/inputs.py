@@ -212,7 +212,7 @@ class TrackedObstacles:
             self.tracker.set_static_map(grid)
 
     def scan(self, msg, tf: TfTree) -> None:
-        from npfield_ros1.tracking import TrackingError
+        from npfield_ros1.tracking import ScanView, TrackingError
 
         found = tf.lookup(self.frame, msg.header.frame_id)
         stamp = stamp_of(msg.header)
@@ -227,7 +227,10 @@ class TrackedObstacles:
             self.tracker.reset()
         pose = found[0]
         try:
-            tracks = self.tracker.update(scan_points(msg, pose), pose[:2], stamp)
+            view = None
+            if len(msg.ranges) and math.isfinite(msg.angle_increment) and msg.angle_increment != 0:
+                view = ScanView.from_scan(pose[2], msg.angle_min, msg.angle_increment, msg.ranges, msg.range_max)
+            tracks = self.tracker.update(scan_points(msg, pose), pose[:2], stamp, view)
         except TrackingError:
             self.dropped += 1
             return

@@ -35,7 +35,7 @@ from npfield_ros1.ros.conversions import (grid_from_msg, obstacle_msg, pose_from
                                          scan_from_msg)
 from npfield_ros1.ros.errors import RosInterfaceError
 from npfield_ros1.ros.node import Rejections, TransformWait, diagnostics, publish, run
-from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError, octomap_static_map
+from npfield_ros1.tracking import ObstacleTracker, ScanView, TrackerConfig, TrackingError, octomap_static_map
 
 
 @dataclass
@@ -148,7 +148,8 @@ class ObstacleTrackerNode:
         a = angles[ok] + yaw
         pts = np.column_stack([sx + ranges[ok] * np.cos(a), sy + ranges[ok] * np.sin(a)])
         try:
-            tracks = self.tracker.update(pts, (sx, sy), msg.header.stamp.to_sec())
+            view = ScanView.from_scan(yaw, msg.angle_min, msg.angle_increment, ranges, msg.range_max)
+            tracks = self.tracker.update(pts, (sx, sy), msg.header.stamp.to_sec(), view)
         except TrackingError as exc:
             self._reject("scan on %s" % topic, exc)
             return

@@ -14,7 +14,7 @@ from npfield_ros1.geometry import MovingObstacle, ObstacleSet
 from npfield_ros1.maps import GridMap
 from npfield_ros1.potential import occupancy_mask
 from npfield_ros1.sim.laser import LaserConfig, scan
-from npfield_ros1.tracking import ObstacleTracker, TrackerConfig
+from npfield_ros1.tracking import ObstacleTracker, ScanView, TrackerConfig
 
 
 class TruthPerception:
@@ -51,7 +51,9 @@ class TrackerPerception:
         ok = np.isfinite(ranges)
         a = self.laser.angles[ok] + th + myaw
         pts = np.column_stack([sx + ranges[ok] * np.cos(a), sy + ranges[ok] * np.sin(a)])
-        self.tracks = self.tracker.update(pts, (sx, sy), t)
+        view = ScanView.from_scan(th + myaw, float(self.laser.angles[0]), float(self.laser.angles[1] - self.laser.angles[0]),
+                                  ranges, self.laser.range_max)
+        self.tracks = self.tracker.update(pts, (sx, sy), t, view)
         self.t_scan = t
         self.scans += 1
 

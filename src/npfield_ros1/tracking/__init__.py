@@ -4,6 +4,6 @@ birth and death. ROS-free; the obstacle_tracker node feeds it map-frame points a
 static map (a map topic's, or :func:`octomap_static_map` of an OctoMap file)."""
 
 from npfield_ros1.tracking.static_map import octomap_static_map
-from npfield_ros1.tracking.tracker import ObstacleTracker, Track, TrackerConfig, TrackingError
+from npfield_ros1.tracking.tracker import ObstacleTracker, ScanView, Track, TrackerConfig, TrackingError
 
-__all__ = ["ObstacleTracker", "Track", "TrackerConfig", "TrackingError", "octomap_static_map"]
+__all__ = ["ObstacleTracker", "ScanView", "Track", "TrackerConfig", "TrackingError", "octomap_static_map"]

@@ -13,7 +13,10 @@ Pipeline per scan (all positions in the map frame [m], times [s]):
    clusters assigned to tracks by ``scipy.optimize.linear_sum_assignment`` on distance
    with a gate; a cluster that covers two tracks (a crossing) is split between them.
 5. Unassigned clusters start tentative tracks, confirmed after ``confirm_hits`` updates;
-   tracks without an update for ``max_coast`` seconds are deleted.
+   tracks without an update for ``max_coast`` seconds are deleted, unless the scan could
+   not have seen them (behind the laser's field of view, beyond its range or in another
+   object's shadow, given as a :class:`ScanView`): a walker that passes behind the robot
+   still exists, so those coast up to ``max_coast_unseen``.
 """
 
 import math
@@ -50,18 +53,59 @@ class TrackerConfig:
     initial_speed_std: float = 1.0  # m/s: a new track may move at walking speed in any direction
     confirm_hits: int = 3  # updates before a track is published
     max_coast: float = 1.5  # s without an update before a track is dropped (covers a crossing's occlusion)
+    # s a confirmed track the scans could not see (out of view, out of range, shadowed) is
+    # kept: a walker passing behind a front laser is out of view for a few seconds
+    max_coast_unseen: float = 4.0
     gate_growth: float = 0.5  # m/s: a coasting track's gate widens by this per second unseen
     min_heading_speed: float = 0.15  # m/s; slower tracks keep their last heading
 
     def __post_init__(self):
         pos = ("static_margin", "cluster_distance", "max_cluster_size", "length", "width", "gate", "accel_noise",
-               "measurement_noise", "initial_speed_std", "max_coast")
+               "measurement_noise", "initial_speed_std", "max_coast", "max_coast_unseen")
         for name in pos:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError("tracker.%s must be positive, got %r" % (name, v))
         if self.min_points < 1 or self.confirm_hits < 1 or not 0 <= self.occupied_threshold <= 100:
             raise ConfigError("tracker: min_points and confirm_hits >= 1, occupied_threshold in 0..100")
+
+
+@dataclass(frozen=True)
+class ScanView:
+    """What one laser scan could see, in the map frame: for telling a track that was missed
+    (seen nowhere where it should be) from one the scan could not see."""
+
+    first: float  # rad, map-frame direction of the first beam (sensor yaw + angle_min)
+    increment: float  # rad between beams (> 0)
+    ranges: np.ndarray  # (N,) m per beam; non-finite: no return (free up to range_max)
+    range_max: float  # m
+
+    @classmethod
+    def from_scan(cls, sensor_yaw: float, angle_min: float, increment: float, ranges, range_max: float):
+        r = np.asarray(ranges, dtype=float)
+        if increment < 0:  # a scan turning clockwise: the same beams anticlockwise
+            return cls(sensor_yaw + angle_min + increment * (len(r) - 1), -increment, r[::-1].copy(), range_max)
+        return cls(sensor_yaw + angle_min, increment, r, range_max)
+
+    def sees(self, sensor_xy, xy, radius: float) -> bool:
+        """Whether a box of ``radius`` at ``xy`` would have given returns: inside the field
+        of view and range, and some beam across it reaching it (not all cut short)."""
+        dx, dy = xy[0] - sensor_xy[0], xy[1] - sensor_xy[1]
+        dist = math.hypot(dx, dy)
+        if dist - radius > self.range_max or not self.increment > 0 or len(self.ranges) == 0:
+            return False
+        if dist <= radius:
+            return True  # at the sensor: nothing could hide it
+        half = math.asin(min(1.0, radius / dist))
+        rel = (math.atan2(dy, dx) - self.first) % (2 * math.pi)  # [0, 2 pi) from the first beam
+        lo = int(math.ceil((rel - half) / self.increment))
+        hi = int(math.floor((rel + half) / self.increment))
+        lo, hi = max(lo, 0), min(hi, len(self.ranges) - 1)
+        if lo > hi:
+            return False  # behind the field of view
+        beams = self.ranges[lo:hi + 1]
+        # A beam that ends beyond the box's near side (or has no return) passed where it is.
+        return bool(np.any(~np.isfinite(beams) | (beams >= dist - radius - 0.1)))
 
 
 @dataclass
@@ -270,8 +314,9 @@ class ObstacleTracker:
                     out.append(part)
         return out
 
-    def update(self, points: np.ndarray, sensor_xy, t: float) -> List[Track]:
-        """One scan: (N, 2) map-frame points at time t, the laser's map position; returns the
+    def update(self, points: np.ndarray, sensor_xy, t: float, view: Optional[ScanView] = None) -> List[Track]:
+        """One scan: (N, 2) map-frame points at time t, the laser's map position and, where
+        known, what the scan could see (tracks it could not see coast longer); returns the
         confirmed tracks."""
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         if not np.all(np.isfinite(points)) or not np.all(np.isfinite(sensor_xy)) or not math.isfinite(t):
@@ -299,8 +344,17 @@ class ObstacleTracker:
                     matched_tracks.add(i)
                     matched_clusters.add(j)
         # Confirmed tracks coast through occlusions; a tentative one that misses was noise.
-        self.tracks = [trk for trk in self.tracks
-                       if t - trk.last_update <= cfg.max_coast and (trk.hits >= cfg.confirm_hits or trk.last_update == t)]
+        radius = 0.5 * min(cfg.length, cfg.width)
+        keep = []
+        for trk in self.tracks:
+            unseen = t - trk.last_update
+            if trk.last_update != t and trk.hits < cfg.confirm_hits:
+                continue
+            if unseen > cfg.max_coast and (unseen > cfg.max_coast_unseen or view is None
+                                           or view.sees(sensor_xy, trk.xy, radius)):
+                continue
+            keep.append(trk)
+        self.tracks = keep
         for j, c in enumerate(clusters):
             if j not in matched_clusters:
                 heading = math.atan2(rough[j][1] - sensor_xy[1], rough[j][0] - sensor_xy[0]) + 0.5 * math.pi

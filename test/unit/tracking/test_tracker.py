@@ -10,7 +10,7 @@ from npfield_ros1.config import ConfigError
 from npfield_ros1.sim.mapping import GlobalMapConfig, cartographer_grid
 from npfield_ros1.sim.walkers import WalkerConfig
 from npfield_ros1.sim.world import SimWorld, WorldConfig, WorldMapConfig
-from npfield_ros1.tracking import ObstacleTracker, TrackerConfig, TrackingError
+from npfield_ros1.tracking import ObstacleTracker, ScanView, TrackerConfig, TrackingError
 from npfield_ros1.tracking.tracker import visible_offset
 
 
@@ -74,6 +74,53 @@ def test_static_points_filtered_and_tracks_die():
     trk.update(np.zeros((0, 2)), (0.0, 0.0), 1.0)
     assert trk.confirmed() == []
     assert trk.clusters(np.array([[0.0, 0.0], [5.0, 5.0]])) == []  # single points are noise
+
+
+def _front_laser(ranges=10.0, n=541):
+    """A 270 deg laser at the origin facing +x, every beam ending at ``ranges``."""
+    fov = math.radians(270.0)
+    return ScanView.from_scan(0.0, -0.5 * fov, fov / (n - 1), np.full(n, ranges), 10.0)
+
+
+def test_scan_view_tells_seen_from_unseen():
+    free = _front_laser(np.inf)
+    assert free.sees((0, 0), (3.0, 0.0), 0.25)  # ahead, nothing in the way
+    assert free.sees((0, 0), (-2.0, 2.05), 0.25)  # 134 deg left: inside the 270 deg
+    assert not free.sees((0, 0), (-3.0, 0.0), 0.25)  # straight behind: the blind 90 deg
+    assert not free.sees((0, 0), (10.5, 0.0), 0.25)  # beyond range_max
+    short = _front_laser(1.0)  # every beam stops at 1 m: anything further is in a shadow
+    assert not short.sees((0, 0), (3.0, 0.0), 0.25) and short.sees((0, 0), (1.1, 0.0), 0.25)
+    # A clockwise scan (negative increment) is the same scan.
+    fov = math.radians(270.0)
+    cw = ScanView.from_scan(0.0, 0.5 * fov, -fov / 540, np.full(541, np.inf), 10.0)
+    for xy in [(3.0, 0.0), (-2.0, 2.05), (-3.0, 0.0), (0.5, -2.0)]:
+        assert cw.sees((0, 0), xy, 0.25) == free.sees((0, 0), xy, 0.25)
+
+
+def test_a_track_the_scan_cannot_see_coasts_longer():
+    cfg = TrackerConfig(max_coast=0.5, max_coast_unseen=2.0)
+    pts = np.array([[3.0, 0.0], [3.05, 0.1], [3.0, -0.1], [3.05, 0.0]])
+    view = _front_laser(np.inf)
+    for sensor_yaw, kept_at_1s in [(0.0, False), (math.pi, True)]:
+        trk = ObstacleTracker(cfg)
+        for k in range(4):
+            trk.update(pts, (0.0, 0.0), 0.1 * k, view)
+        assert len(trk.confirmed()) == 1
+        # No returns from now on, the laser facing the track (a miss) or turned away from it.
+        turned = ScanView.from_scan(sensor_yaw, -0.75 * math.pi, view.increment, view.ranges, 10.0)
+        trk.update(np.zeros((0, 2)), (0.0, 0.0), 1.0, turned)
+        assert (len(trk.confirmed()) == 1) == kept_at_1s
+        trk.update(np.zeros((0, 2)), (0.0, 0.0), 2.5, turned)
+        assert trk.confirmed() == []  # max_coast_unseen bounds it
+    # Unseen, then in view again without a return: dropped at once.
+    trk = ObstacleTracker(cfg)
+    for k in range(4):
+        trk.update(pts, (0.0, 0.0), 0.1 * k, view)
+    trk.update(np.zeros((0, 2)), (0.0, 0.0), 1.0, ScanView.from_scan(math.pi, -0.75 * math.pi, view.increment,
+                                                                     view.ranges, 10.0))
+    assert len(trk.confirmed()) == 1
+    trk.update(np.zeros((0, 2)), (0.0, 0.0), 1.1, view)
+    assert trk.confirmed() == []
 
 
 def test_visible_offset_of_a_box():
