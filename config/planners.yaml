@@ -7,6 +7,11 @@ npfield_ros1/ThetaStar:
   robot_width: 0.66            # Husky width: Theta* inflates by half of it
   preferred_clearance: 0.6     # m, ~half the footprint diagonal: paths keep this far from walls where they can
   clearance_weight: 2.0        # extra cost per metre at the inflation edge (0: plain shortest path)
+  footprint_path:              # the path checked with the whole footprint, re-planned over (cell, heading) where it touches
+    enabled: true
+    footprint: [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]  # Husky, arm folded (footprints.yaml)
+    margin: 0.03               # m from cell squares: the MPC's wall_margin, so its safety check accepts the path
+    turn_cost: 0.3             # m of path per rad of in-place turn (times 1 + the clearance cost there)
 
 npfield_ros1/NPFieldDynamicMLP: &npfield
   model: ""                    # empty: the shipped models/<variant>.pt

@@ -17,11 +17,13 @@ def _configs():
     from npfield_ros1.planners.ciao_planner import CIAOPlannerConfig
     from npfield_ros1.planners.goal import GoalConfig
     from npfield_ros1.planners.mppi_planner import MPPIPlannerConfig
+    from npfield_ros1.planners.footprint_path import FootprintPathConfig
     from npfield_ros1.planners.npfield_planner import NPFieldPlannerConfig
+    from npfield_ros1.planners.theta_star import ThetaStarConfig
     from npfield_ros1.tracking import TrackerConfig
 
     return [MPCConfig, CIAOConfig, MPPIConfig, CIAOPlannerConfig, MPPIPlannerConfig, NPFieldPlannerConfig, GoalConfig,
-            TrackerConfig, DiffDriveLimits]
+            TrackerConfig, DiffDriveLimits, ThetaStarConfig, FootprintPathConfig]
 
 
 def _table_names():

@@ -37,6 +37,7 @@ from npfield_ros1.config import ConfigError, from_dict
 from npfield_ros1.geometry import point_at, project, rectangle_polygon, transform_points
 from npfield_ros1.geometry.path import path_length
 from npfield_ros1.maps import GridMap, MapError, city_map, crop_cells, load_map, office_map
+from npfield_ros1.planners.footprint_path import FootprintPathConfig
 from npfield_ros1.planners.theta_star import ThetaStarConfig, ThetaStarPlanner
 from npfield_ros1.potential import StaticContact
 from npfield_ros1.sim.walkers import WalkerConfig
@@ -153,14 +154,17 @@ def _draw_map(rng, source) -> dict:
 
 # -- geometry of a scene -----------------------------------------------------------------
 def _route_planner() -> ThetaStarPlanner:
-    return ThetaStarPlanner(ThetaStarConfig(robot_width=ROBOT_WIDTH))
+    # The circle's route, as the report sets were made with (the footprint check would
+    # change their routes, gaps and walker timings); the planners re-plan it themselves.
+    return ThetaStarPlanner(ThetaStarConfig(robot_width=ROBOT_WIDTH, footprint_path=FootprintPathConfig(enabled=False)))
 
 
 def _walker_planner() -> ThetaStarPlanner:
     # The walker's circle (half its diagonal) plus half a cell diagonal keeps its box off
     # the occupied squares; the exact check after planning is what guarantees it.
     r = 0.5 * math.hypot(WALKER_LENGTH, WALKER_WIDTH) + 0.5 * math.sqrt(2) * RESOLUTION
-    return ThetaStarPlanner(ThetaStarConfig(robot_width=2 * r, clearance_weight=0.5))
+    return ThetaStarPlanner(ThetaStarConfig(robot_width=2 * r, clearance_weight=0.5,
+                                            footprint_path=FootprintPathConfig(enabled=False)))  # not the robot's body
 
 
 def _sample_free(rng, clearance_m, min_clear, n=1):

@@ -38,6 +38,17 @@ class MPCConfig:
     people_far: float = 3.0  # m: the full speed from this distance on (linear between)
     check_substeps: int = 5  # samples per stage in the safety check (0.1 s at dt 0.5)
     align_angle: float = 0.35  # rad: a blocked plan this far off the path heading tries turning onto it in place first
+    # Tight corners (mpc/corners.py): the reference stops at the vertex and turns there.
+    corner_angle: float = 0.3  # rad: sharper path vertices are candidates (0: never); the MPC rounds gentler ones
+    corner_room: float = 0.15  # m the in-place turn at a vertex keeps from walls for the plan to round it while driving
+    corner_behind: float = 0.3  # m: a vertex this far behind the robot's projection still holds it (overshoot)
+    corner_yaw_rate: float = 0.6  # rad/s of the reference's turn at the vertex (the navigator's final-turn rate)
+    follow_lookahead: float = 0.3  # m: the path-following fallback's pure-pursuit point (0: no such fallback); short, so it cuts no corner the body cannot
+    # Stopped with a wall in every plan's way for stuck_time: back straight off (0: never);
+    # a body stopped nose-in at a wall end can neither turn nor drive on.
+    stuck_time: float = 1.5  # s: shorter than the navigator's 10 s oscillation timer, longer than a turn's start
+    back_off_distance: float = 0.3  # m: a 1.0 m body turns clear of a corner it was 0.2 m from
+    back_off_speed: float = 0.15  # m/s backwards (within the escape limits)
     evade_reverse_speed: float = 0.5  # m/s an evasion may back away at (0: never reverse)
     # An evasion is an emergency: it may use the base's limits (Husky's controller: 1.0 m/s,
     # 3 m/s^2, 2 rad/s), not the comfort limits above; these keep a margin below them.
@@ -56,8 +67,11 @@ class MPCConfig:
         if min(self.w_pos, self.w_heading, self.w_speed, self.w_a, self.w_w, self.w_obstacle) < 0:
             raise ConfigError("mpc weights must be >= 0")
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
-               self.walker_clearance, self.walker_range, self.still_speed, self.align_angle) < 0 or self.check_substeps < 1:
-            raise ConfigError("mpc: the margins, walker terms and evade_reverse_speed must be >= 0, check_substeps >= 1")
+               self.walker_clearance, self.walker_range, self.still_speed, self.align_angle, self.corner_angle,
+               self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance, self.follow_lookahead) < 0 \
+                or self.check_substeps < 1 or not self.corner_yaw_rate > 0 or not self.back_off_speed > 0:
+            raise ConfigError("mpc: the margins, walker terms, corner terms and evade_reverse_speed must be >= 0, "
+                              "check_substeps >= 1, corner_yaw_rate and back_off_speed > 0")
         try:
             self.escape_limits()
         except ConfigError as e:

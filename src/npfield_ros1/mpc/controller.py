@@ -10,7 +10,7 @@ go from map to window frame by subtracting the window origin.
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,10 +19,12 @@ from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.geometry.polygon import validate_polygon
 from npfield_ros1.maps import GridMap, crop_window
 from npfield_ros1.mpc.config import MPCConfig
+from npfield_ros1.mpc.corners import CornerTurns
 from npfield_ros1.mpc.errors import MPCError
 from npfield_ros1.mpc.execution import BaseExecution
 from npfield_ros1.mpc.safety import SafetyCheck
 from npfield_ros1.mpc.sqp import GaussNewtonSQP
+from npfield_ros1.mpc.walkers import as_planned, cautious_speed, obstacle_ahead, walker_discs
 
 
 @dataclass
@@ -68,6 +70,8 @@ class NPFieldMPC:
         reach = cfg.limits.v_max * n * cfg.dt  # the farthest a plan can go
         self.safety = SafetyCheck(self.footprint, cfg.dt, cfg.check_substeps, cfg.wall_margin, cfg.obstacle_margin, reach,
                                   cfg.walker_speed_margin)
+        self.corners = CornerTurns(cfg)
+        self.stuck_since = None  # clock time since which the robot has stood with a wall in every plan's way
 
     # -- helpers --------------------------------------------------------------------------
     def _shifted(self, ref, sign):
@@ -78,47 +82,6 @@ class NPFieldMPC:
         out = ref.copy()
         out[:, :2] += sign * self.cfg.detour_offset * ramp * normal
         return out
-
-    def _obstacle_ahead(self, x0, obstacles: ObstacleSet) -> bool:
-        h = np.array([math.cos(x0[2]), math.sin(x0[2])])
-        for o in obstacles.obstacles:
-            d = np.array([o.x, o.y]) - x0[:2]
-            if np.hypot(*d) < self.cfg.detour_release and d @ h > -0.5:
-                return True
-        return False
-
-    def _walker_discs(self, x0, obstacles: ObstacleSet):
-        """Predicted centres (M, N, 2) at the stage times and disc radii (M,) of the walkers
-        within walker_range, for the SQP's walker term (radius grows with speed as the
-        safety check's boxes do)."""
-        c = self.cfg
-        near = [o for o in obstacles.obstacles if math.hypot(o.x - x0[0], o.y - x0[1]) <= c.walker_range]
-        if not near or c.w_walker <= 0:
-            return None
-        times = c.dt * np.arange(1, c.horizon + 1)
-        Q = ObstacleSet(near).predicted_poses(times)[..., :2]
-        R = np.array([c.walker_clearance + c.walker_speed_margin * o.speed for o in near])
-        return Q, R
-
-    def _as_planned(self, obstacles: ObstacleSet) -> ObstacleSet:
-        """The obstacles as the plan treats them: a track slower than still_speed stands.
-        A standing person's tracked velocity is noise of a few cm/s; extrapolated over the
-        5 s horizon it sweeps half a metre in a random direction and blocks a passage
-        beside them (the tracker's estimate settles above this once they walk)."""
-        still = self.cfg.still_speed
-        if not any(0.0 < o.speed < still for o in obstacles.obstacles):
-            return obstacles
-        return ObstacleSet([replace(o, vx=0.0, vy=0.0) if o.speed < still else o for o in obstacles.obstacles])
-
-    def _cautious_speed(self, x0, obstacles: ObstacleSet) -> float:
-        """The desired speed, lowered next to tracked people: a standing person can step
-        out at walking speed, and a slow robot can stop or back off in the time left."""
-        c = self.cfg
-        d = min((math.hypot(o.x - x0[0], o.y - x0[1]) for o in obstacles.obstacles), default=math.inf)
-        if d >= c.people_far:
-            return c.speed
-        f = max(0.0, d - c.people_near) / max(c.people_far - c.people_near, 1e-9)
-        return c.people_speed + (c.speed - c.people_speed) * f
 
     def _plan_shift(self, t):
         """Time [s] since the executed plan began: the clock when the caller gives one, else
@@ -150,8 +113,11 @@ class NPFieldMPC:
         if x0.shape != (4,) or not np.all(np.isfinite(x0)):
             raise MPCError("state must be 4 finite numbers (x, y, theta, v)")
         path = validate_path(reference_path, "reference_path")
-        obstacles = self._as_planned(obstacles)
-        ref = reference_trajectory(path, x0[:2], self._cautious_speed(x0, obstacles), c.dt, n)
+        obstacles = as_planned(c, obstacles)
+        ref = reference_trajectory(path, x0[:2], cautious_speed(c, x0, obstacles), c.dt, n)
+        # Every tracked obstacle counts for safety, not only the model's nearest few.
+        self.safety.prepare(grid, x0[:2])
+        ref = self.corners.apply(ref, path, x0, self.safety)
         # Unwrap reference headings next to the robot's so the residual is continuous.
         ref[:, 2] = x0[2] + wrap_angle(ref[:, 2] - x0[2])
         centre = x0[:2] + c.window_ahead * np.array([math.cos(x0[2]), math.sin(x0[2])])
@@ -170,17 +136,15 @@ class NPFieldMPC:
         U0 = self._warm_start(tau) if self.plan is not None else np.zeros((n, 2))
         # A side chosen to pass a walker is kept while the walker is near and ahead: one
         # solve per cycle instead of re-deciding (two extra solves) every cycle.
-        if self.detour is not None and not self._obstacle_ahead(x0, near):
+        if self.detour is not None and not obstacle_ahead(c, x0, near):
             self.detour = None
         ref_main = ref if self.detour is None else self._shifted(ref, self.detour[1])
-        walkers = self._walker_discs(x0, obstacles)
+        walkers = walker_discs(c, x0, obstacles)
         sol = self.sqp.solve(x0, ref_main, ctx, window, U0, walkers=walkers)
         U, X, vals, iters, status = sol.U, sol.X, sol.potential, sol.iterations, sol.status
         if self.detour is not None and status == "ok":
             status = "ok:detour_%s" % self.detour[0]
         t_solve = time.perf_counter()
-        # Every tracked obstacle counts for safety, not only the model's nearest few.
-        self.safety.prepare(grid, x0[:2])
         fallback = None
         verdict = None
         if status == "solver_failed" or not np.all(np.isfinite(U)):
@@ -206,11 +170,14 @@ class NPFieldMPC:
                         break
             if not verdict.safe:
                 fallback = "unsafe_plan"
+        # Standing with a wall in the optimised plan's way: how long (for the back-off).
+        blocked = fallback is not None and verdict is not None and not verdict.wall_clear and abs(x0[3]) < 0.05
+        self.stuck_since = (self.stuck_since if self.stuck_since is not None else t) if blocked else None
         u0 = U[0].copy()
         limits = None
         plan = ExecutedPlan(U, n, t)  # what the next cycle continues from
         if fallback is not None:
-            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref)
+            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref, path)
             U, X, u0, limits, plan, status, verdict = fb.U, fb.X, fb.u0, fb.limits, fb.plan, fb.status, fb.verdict
             # info describes the plan executed, not the optimised one it replaced.
             vals = self.sqp.potential_values(ctx, X, window)
@@ -236,11 +203,13 @@ class NPFieldMPC:
         h = float(ref[min(2, len(ref) - 1), 2])
         return h if abs(wrap_angle(h - x0[2])) > self.cfg.align_angle else None
 
-    def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles, ref=None):
+    def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles, ref=None, path=None):
         """The executed plan when the optimised one is unusable, the first that checks safe
-        of: 1) the optimised plan up to its first unsafe stage, braking from there (keeps
+        of: 0) with a wall in its way, the global path followed by pure pursuit; 1) the
+        optimised plan up to its first unsafe stage, braking from there (keeps
         progress while stopping short of the predicted contact); 2) when stopped off the
-        path's heading with a wall in the way, turning in place onto it; 3) the plan being
+        path's heading with a wall in the way, turning in place onto it; 2b) after standing
+        so for stuck_time, backing straight off; 3) the plan being
         executed, continued from now (it checked safe when chosen); 4) braking now;
         5) an evasion, when even a stop is reached by a walker's predicted box. With none
         safe: the wall-clear candidate that keeps farthest from the obstacles (braking
@@ -250,6 +219,11 @@ class NPFieldMPC:
         c, n = self.cfg, self.cfg.horizon
         ex = self.exec
         candidates = []
+        if path is not None and c.follow_lookahead > 0 and verdict is not None and not verdict.wall_clear:
+            # A wall in the optimised plan's way: the global path itself (footprint-checked)
+            # followed closely, before stopping short of the wall.
+            Uf, kf = ex.follow_path(x0, path, cautious_speed(c, x0, obstacles), c.follow_lookahead)
+            candidates.append(("follow_path", Uf, kf, 0.0, None, ExecutedPlan(Uf, kf, t)))
         if fallback == "unsafe_plan" and verdict.first_bad is not None and verdict.first_bad >= 3:
             keep = verdict.first_bad - 2
             Ut = np.vstack([U[:keep], ex.braking(X[keep])[: n - keep]])
@@ -261,6 +235,12 @@ class NPFieldMPC:
             # and the next cycle's plan starts along the path.
             Ua, ka = ex.align(x0, heading)
             candidates.append(("align", Ua, ka, 0.0, None, ExecutedPlan(Ua, ka, t)))
+        if (c.back_off_distance > 0 and self.stuck_since is not None and t - self.stuck_since >= c.stuck_time
+                and self.escape.v_min < 0):
+            # Stood that long nose-in at a wall end where neither turning nor driving on
+            # checks safe: back straight off, so the next plans have room to turn.
+            Ub, kb = ex.back_off(x0, c.back_off_distance, min(c.back_off_speed, -self.escape.v_min))
+            candidates.append(("back_off", Ub, kb, 0.0, self.escape, ExecutedPlan(Ub, kb, t, self.escape)))
         if self.plan is not None:
             candidates.append(("shifted_previous", self.plan.U, self.plan.n_plan, tau, self.plan.limits, None))
         Ub = ex.braking(x0)
@@ -295,4 +275,4 @@ class NPFieldMPC:
         return Fallback(Uc, Xc, u0, lim, new_plan, "%s:%s" % (fallback, name), v)
 
     def reset(self):
-        self.plan = self.prev_X = self.detour = None
+        self.plan = self.prev_X = self.detour = self.stuck_since = None

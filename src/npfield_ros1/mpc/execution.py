@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from npfield_ros1.geometry.kinematics import rk4_step
+from npfield_ros1.geometry.path import path_length, point_at, project
 
 
 class BaseExecution:
@@ -41,6 +42,45 @@ class BaseExecution:
             left -= w * self.dt
             k += 1
         return U, k
+
+    def back_off(self, x0, distance: float, speed: float):
+        """(U (N, 2), n_plan): from standing, back straight away ``distance`` at ``speed``
+        (reaching it at a_max, braking at a_max), then stop; executed within limits that
+        allow reverse (the escape's)."""
+        lim, n, dt = self.limits, self.n, self.dt
+        U = np.zeros((n, 2))
+        a = min(lim.a_max, speed / dt)
+        t_acc = speed / a
+        cruise = max(0.0, distance - speed * t_acc) / speed  # s at speed between the ramps
+        k_acc = int(math.ceil(t_acc / dt - 1e-9))
+        U[:k_acc, 0] = -speed / (k_acc * dt)
+        k_cruise = int(round(cruise / dt))
+        k_brake = min(n, k_acc + k_cruise + k_acc)
+        U[k_acc + k_cruise:k_brake, 0] = speed / (k_acc * dt)
+        return U, k_brake
+
+    def follow_path(self, x0, path, speed: float, lookahead: float):
+        """(U (N, 2), n_plan): the global path tracked by pure pursuit, rolled forward
+        stage by stage: turn onto the point ``lookahead`` beyond the projection (the whole
+        error in one stage, within w_max), at ``speed`` times cos^2 of the heading error
+        (standing to turn beyond 90 degrees). The path is one the footprint can drive, so
+        where the optimised plan's potential and corner cut put it into a wall this one
+        may still check safe."""
+        lim, n, dt = self.limits, self.n, self.dt
+        s = np.asarray(x0, dtype=np.float64).copy()
+        total = path_length(path)
+        U = np.zeros((n, 2))
+        for k in range(n):
+            sp = project(path, s[:2])
+            tgt = point_at(path, [min(sp + lookahead, total)])[0]
+            d = tgt[:2] - s[:2]
+            e = math.remainder(math.atan2(d[1], d[0]) - s[2], 2 * math.pi) if np.hypot(*d) > 0.05 else 0.0
+            w = max(-lim.w_max, min(lim.w_max, e / dt))
+            v_t = min(speed, np.hypot(*d) / dt) * max(0.0, math.cos(e)) ** 2
+            a = max(-lim.a_max, min(lim.a_max, (v_t - s[3]) / dt))
+            U[k] = (a, w)
+            s = self.segment(s, a, w, dt, lim.v_min, lim.v_max)
+        return U, n
 
     @staticmethod
     def segment(s, a, w, T, lo, hi):

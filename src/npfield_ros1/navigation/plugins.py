@@ -20,9 +20,20 @@ def create_planners(global_name: str, local_name: str, path, xy_goal_tolerance: 
                     footprint=None):
     """(global plugin, local plugin); errors name the parameter. ``footprint`` (the
     costmaps' polygon, given by the node) replaces the plugin section's: as in move_base,
-    the local planner drives the footprint its costmap was built for."""
+    the local planner drives the footprint its costmap was built for, and the global
+    path is checked for it."""
     try:
-        global_planner = create_planner(global_name, planner_config(global_name, path))
+        gcfg = planner_config(global_name, path)
+        try:
+            if footprint is not None:  # the global path is checked for the same body (Theta*'s footprint_path)
+                fp = dict(gcfg.get("footprint_path") or {}, footprint=[[float(x), float(y)] for x, y in footprint])
+                global_planner = create_planner(global_name, dict(gcfg, footprint_path=fp))
+            else:
+                global_planner = create_planner(global_name, gcfg)
+        except ConfigError as exc:
+            if "footprint_path" not in str(exc) or "unknown field" not in str(exc):
+                raise
+            global_planner = create_planner(global_name, gcfg)  # a global plugin without a footprint check
     except (PlannerError, ConfigError) as exc:
         raise NavigationError("base_global_planner %r: %s" % (global_name, exc)) from None
     try:

@@ -6,12 +6,16 @@ corners the 1.0 m long body has to turn around (the shortest path grazes them).
 
 Written by hand (no maintained Python Theta* exists) and compiled with numba: a 512 x 512
 grid corner to corner is planned in well under a second (see README).
+
+The circle's path is then checked with the whole footprint and, where the body cannot
+drive it, re-planned over (cell, heading) (:mod:`.footprint_path`); when no such path
+exists the plan fails saying so.
 """
 
 import heapq
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -20,6 +24,7 @@ from npfield_ros1.config import ConfigError, from_dict
 from npfield_ros1.maps import GridMap
 from npfield_ros1.planners.base import GlobalPlanner, PlanResult
 from npfield_ros1.planners.errors import PlannerError
+from npfield_ros1.planners.footprint_path import FootprintPath, FootprintPathConfig
 from npfield_ros1.potential import occupancy_mask, sdf_cells
 
 
@@ -31,6 +36,9 @@ class ThetaStarConfig:
     # Extra cost per metre at the inflation edge (1 = doubles the length there), falling
     # quadratically to 0 at preferred_clearance; 0 gives the plain shortest path.
     clearance_weight: float = 2.0
+    # The path checked with the whole footprint (turns in place at its vertices included)
+    # and re-planned over (cell, heading) where the body cannot drive it.
+    footprint_path: FootprintPathConfig = field(default_factory=FootprintPathConfig)
 
     def __post_init__(self):
         if not self.robot_width >= 0:
@@ -121,6 +129,7 @@ def _theta_star(blocked, cost, sr, sc, gr, gc):
 class ThetaStarPlanner(GlobalPlanner):
     def __init__(self, cfg: ThetaStarConfig = ThetaStarConfig()):
         self.cfg = cfg
+        self.footprint = FootprintPath(cfg.footprint_path, cfg.unknown_is_occupied)
 
     @classmethod
     def from_config(cls, config, **_):
@@ -179,5 +188,33 @@ class ThetaStarPlanner(GlobalPlanner):
         path = np.column_stack([grid.origin[0] + (cells[:, 1] + 0.5) * res, grid.origin[1] + (cells[:, 0] + 0.5) * res])
         path[0] = (float(start[0]), float(start[1]))
         path[-1] = (float(goal[0]), float(goal[1]))
+        note = ""
+        if self.cfg.footprint_path.enabled:
+            start_yaw = float(start[2]) if len(start) > 2 and math.isfinite(float(start[2])) else None
+            fgrid = self.footprint.checked_grid(grid)
+            bad = self.footprint.check(fgrid, path, start_yaw)
+            if bad is not None:
+                # The circle's path asks for a turn or a slant the body cannot make: plan
+                # over (cell, heading) with the same clearance cost.
+                cost = self.clearance_cost(clearance_m)
+                xy = (float(start[0]), float(start[1]))
+                states, exp2, capped = self.footprint.search(fgrid, cost, s, start_yaw, g, xy)
+                if len(states) == 0 and start_yaw is not None and not capped:
+                    # The robot's own pose may be the trap (too close to a wall end to turn
+                    # or drive on): the route is judged from its cell at any heading, and
+                    # getting out is the local planner's and the recoveries' job.
+                    states, exp3, capped = self.footprint.search(fgrid, cost, s, None, g, xy)
+                    exp2 += exp3
+                    start_yaw = None
+                expansions += exp2
+                if len(states) == 0:
+                    why = ("search stopped after %d expansions" % exp2 if capped else
+                           "every route is narrower than the %.2f x %.2f m footprint can drive or turn in"
+                           % tuple(np.ptp(np.asarray(self.cfg.footprint_path.footprint), axis=0)))
+                    return PlanResult(False, message="no footprint-feasible path: %s (the circle's path touches "
+                                      "at segment %d)" % (why, bad), expansions=int(expansions))
+                path = self.footprint.taut(fgrid, states, (float(start[0]), float(start[1])),
+                                           (float(goal[0]), float(goal[1])), start_yaw)
+                note = ", footprint re-plan (segment %d touched)" % bad
         length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
-        return PlanResult(True, path, length, "ok in %.3f s" % (time.perf_counter() - t0), int(expansions))
+        return PlanResult(True, path, length, "ok in %.3f s%s" % (time.perf_counter() - t0, note), int(expansions))

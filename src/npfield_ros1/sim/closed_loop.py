@@ -205,7 +205,9 @@ def run_episode(local_planner, grid: GridMap, start, goal, obstacles: List[Movin
     obstacle states; compute time ignored by default (deterministic)."""
     poly = validate_polygon(footprint)
     if global_path is None:
-        plan = create_planner("npfield_ros1/ThetaStar", {"robot_width": float(np.ptp(poly[:, 1]))}).make_plan(grid, start, goal)
+        gp = create_planner("npfield_ros1/ThetaStar", {"robot_width": float(np.ptp(poly[:, 1])),
+                                                       "footprint_path": {"footprint": poly.tolist()}})
+        plan = gp.make_plan(grid, start, goal)
         if not plan.success:
             return EpisodeResult(False, False, 0.0, math.inf, math.inf, 0.0, np.zeros((0, 6)), message=plan.message,
                                  outcome="no_path")

@@ -10,6 +10,7 @@ from npfield_ros1.geometry.kinematics import exact_step, rk4_step
 from npfield_ros1.maps import GridMap
 from npfield_ros1.maps import crop_window
 from npfield_ros1.mpc import ExecutedPlan, MPCConfig, NPFieldMPC, casadi_rk4
+from npfield_ros1.mpc.walkers import as_planned
 from npfield_ros1.planners import create_planner
 from npfield_ros1.sim import run_episode
 
@@ -218,10 +219,10 @@ def test_slow_tracks_are_planned_standing_and_walkers_keep_their_velocity(potent
     mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
     noisy = MovingObstacle(3.0, 4.0, 0.0, 0.06, -0.1, id=1)  # 0.12 m/s towards the path
     walking = MovingObstacle(6.0, 4.0, 0.0, 0.0, -0.3, id=2)
-    planned = mpc._as_planned(ObstacleSet([noisy, walking])).obstacles
+    planned = as_planned(mpc.cfg, ObstacleSet([noisy, walking])).obstacles
     assert (planned[0].vx, planned[0].vy) == (0.0, 0.0) and (planned[0].x, planned[0].y) == (3.0, 4.0)
     assert (planned[1].vx, planned[1].vy) == (0.0, -0.3)
-    assert mpc._as_planned(ObstacleSet([walking])).obstacles[0] is walking
+    assert as_planned(mpc.cfg, ObstacleSet([walking])).obstacles[0] is walking
 
 
 def _corridor():
@@ -236,13 +237,16 @@ def test_stopped_across_a_corridor_turns_onto_the_path_and_drives_on():
     """Stopped at 0.45 rad to the corridor with the front-right corner 0.1 m from the wall
     (where a turn at a gap leaves the body): every plan that drives forward while turning
     grazes the wall. The fallback turns in place onto the path, then the plan drives on;
-    without it the robot stays stopped."""
+    without it (and without the path-following fallback and the back-off, which get it
+    out too) the robot stays stopped."""
     grid = _corridor()
     start, goal = (7.0, 0.75, math.pi + 0.45), (4.0, 0.8)
     moved = {}
-    for align, seconds in ((0.35, 14.0), (0.0, 8.0)):
-        p = create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": {"align_angle": align}})
+    for name, mpc, seconds in (("align", {"follow_lookahead": 0.0}, 14.0),
+                               ("neither", {"align_angle": 0.0, "follow_lookahead": 0.0, "back_off_distance": 0.0}, 8.0),
+                               ("default", {}, 14.0)):
+        p = create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": mpc})
         r = run_episode(p, grid, start, goal, [], FOLDED, max_time=seconds)
         assert not r.collided, r.message
-        moved[align] = start[0] - r.trajectory[-1, 1]
-    assert moved[0.35] > 2.7 and moved[0.0] < 1.0, moved
+        moved[name] = start[0] - r.trajectory[-1, 1]
+    assert moved["align"] > 2.7 and moved["neither"] < 1.0 and moved["default"] > 2.7, moved

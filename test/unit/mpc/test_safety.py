@@ -10,6 +10,7 @@ from npfield_ros1.geometry import MovingObstacle, ObstacleSet
 from npfield_ros1.maps import GridMap
 from npfield_ros1.mpc import MPCConfig, NPFieldMPC
 from npfield_ros1.mpc.safety import SafetyCheck
+from npfield_ros1.mpc.walkers import cautious_speed
 from npfield_ros1.potential import min_sdf_under_footprint, occupancy_mask, sdf_cells
 
 from helpers import FOLDED, REPO
@@ -124,10 +125,10 @@ def test_the_desired_speed_drops_next_to_a_person_and_recovers_away_from_them(mp
     c = mpc.cfg
     x0 = np.array([3.0, 3.0, 0.0, 0.3])
     def at(d):
-        return mpc._cautious_speed(x0, ObstacleSet([MovingObstacle(3.0, 3.0 + d, 0.0, 0.0, 0.0)]))
+        return cautious_speed(mpc.cfg, x0, ObstacleSet([MovingObstacle(3.0, 3.0 + d, 0.0, 0.0, 0.0)]))
     assert at(c.people_near - 0.1) == pytest.approx(c.people_speed)
     assert c.people_speed < at(0.5 * (c.people_near + c.people_far)) < c.speed
-    assert at(c.people_far + 0.1) == c.speed == mpc._cautious_speed(x0, ObstacleSet())
+    assert at(c.people_far + 0.1) == c.speed == cautious_speed(mpc.cfg, x0, ObstacleSet())
 
 
 def test_an_escape_uses_the_base_limits_where_the_comfort_limits_are_too_slow(mpc):

@@ -242,5 +242,6 @@ def test_recovery_checks_use_the_cells_squares():
 def test_the_local_planner_drives_the_costmaps_footprint():
     from helpers import ARM
 
-    _, local = create_planners("npfield_ros1/ThetaStar", "npfield_ros1/MPPI", PLANNERS_YAML, 0.2, 0.1, footprint=ARM)
+    glob, local = create_planners("npfield_ros1/ThetaStar", "npfield_ros1/MPPI", PLANNERS_YAML, 0.2, 0.1, footprint=ARM)
     assert local.cfg.footprint == ARM
+    assert glob.cfg.footprint_path.footprint == ARM  # the global path is checked for the same body

@@ -40,8 +40,9 @@ def test_clearance_cost_centres_the_path_in_a_doorway():
         for a, b in zip(plan.path[:-1], plan.path[1:]):
             if (a[1] - 3.0) * (b[1] - 3.0) <= 0:
                 return a[0] + (3.0 - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
-    plain = _planner(clearance_weight=0.0).make_plan(grid, start, goal)
-    costed = _planner().make_plan(grid, start, goal)
+    # The circle's paths (the body's check would re-plan the slanted crossing).
+    plain = _planner(clearance_weight=0.0, footprint_path={"enabled": False}).make_plan(grid, start, goal)
+    costed = _planner(footprint_path={"enabled": False}).make_plan(grid, start, goal)
     assert plain.success and costed.success
     assert crossing_x(plain) - 2.5 > 0.12  # grazes the jamb at x = 3 m (0.33 m + a corner cut)
     assert abs(crossing_x(costed) - 2.5) < 0.08
@@ -103,7 +104,11 @@ def test_package_planners_yaml_builds_every_plugin_config(tmp_path):
     path = REPO / "config" / "planners.yaml"
     section = planner_config("npfield_ros1/ThetaStar", path)
     cfg = _planner(**section).cfg
-    assert section and all(getattr(cfg, k) == v for k, v in section.items())  # every key of the file applied
+
+    def applied(got, want):  # a nested section (footprint_path) key by key
+        return all(getattr(got, k) == v for k, v in want.items()) if isinstance(want, dict) else got == want
+
+    assert section and all(applied(getattr(cfg, k), v) for k, v in section.items())  # every key of the file applied
     from npfield_ros1.mpc import MPCConfig
     from npfield_ros1.mpc.ciao import CIAOConfig
     from npfield_ros1.mppi import MPPIConfig
