@@ -40,6 +40,7 @@ dynamic_obstacles:
     topic: obstacles
     margin: 0.15
     max_age: 0.5
+    max_unseen: 1.5
 
 inflation:
     inflation_radius: 1.0

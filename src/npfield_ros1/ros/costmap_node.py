@@ -166,6 +166,8 @@ class CostmapNode:
             obs = []
             for m in msg.obstacles:
                 o = obstacle_from_msg(m, layer.cfg.topic)
+                if not m.header.stamp.is_zero() and (msg.header.stamp - m.header.stamp).to_sec() > layer.cfg.max_unseen:
+                    continue  # a coasting track: a prediction, not a measurement
                 gx, gy = transform_points(np.array([[o.x, o.y]]), pose)[0]
                 obs.append(MovingObstacle(gx, gy, o.theta + pose[2], c * o.vx - s * o.vy, s * o.vx + c * o.vy,
                                           o.length, o.width, o.id))

@@ -25,7 +25,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Point
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import ColorRGBA
+from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from npfield_ros1.config import ConfigError
@@ -175,11 +175,22 @@ class ObstacleTrackerNode:
         stat.add("rejected inputs", str(self.rejections.count))
         return stat
 
+    @staticmethod
+    def _measured(header, track):
+        """The array's header with the stamp of the track's last measurement: a track
+        coasting through the laser's blind sector is a prediction, which a costmap does not
+        mark (costmap_converter's obstacles carry a header each for this)."""
+        if track.unseen <= 0:
+            return header
+        h = Header(frame_id=header.frame_id)
+        h.stamp = rospy.Time.from_sec(max(header.stamp.to_sec() - track.unseen, 1e-9))
+        return h
+
     def publish(self, tracks, stamp):
         arr = DynamicObstacleArray()
         arr.header.stamp, arr.header.frame_id = stamp, self.cfg.map_frame
-        arr.obstacles = [obstacle_msg(t.id, t.x, t.y, t.heading, t.vx, t.vy, t.length, t.width, arr.header,
-                                      t.covariance[2:, 2:]) for t in tracks]
+        arr.obstacles = [obstacle_msg(t.id, t.x, t.y, t.heading, t.vx, t.vy, t.length, t.width,
+                                      self._measured(arr.header, t), t.covariance[2:, 2:]) for t in tracks]
         publish(self.pub, arr)
         markers = MarkerArray()
         ids = set()

@@ -122,6 +122,7 @@ class Track:
     hits: int
     age: float  # s since birth
     confirmed: bool
+    unseen: float = 0.0  # s since its last measurement (coasting)
 
     @property
     def speed(self) -> float:
@@ -369,5 +370,5 @@ class ObstacleTracker:
                 continue
             x, y, vx, vy = (float(v) for v in trk.kf.x)
             out.append(Track(trk.id, x, y, vx, vy, trk.heading, self.cfg.length, self.cfg.width, trk.kf.P.copy(),
-                             trk.hits, trk.t - trk.born, True))
+                             trk.hits, trk.t - trk.born, True, trk.t - trk.last_update))
         return out

@@ -110,6 +110,8 @@ def test_a_track_the_scan_cannot_see_coasts_longer():
         turned = ScanView.from_scan(sensor_yaw, -0.75 * math.pi, view.increment, view.ranges, 10.0)
         trk.update(np.zeros((0, 2)), (0.0, 0.0), 1.0, turned)
         assert (len(trk.confirmed()) == 1) == kept_at_1s
+        if kept_at_1s:  # published with the time since its last measurement
+            assert trk.confirmed()[0].unseen == pytest.approx(0.7)
         trk.update(np.zeros((0, 2)), (0.0, 0.0), 2.5, turned)
         assert trk.confirmed() == []  # max_coast_unseen bounds it
     # Unseen, then in view again without a return: dropped at once.

@@ -27,10 +27,15 @@ class DynamicObstacleLayerConfig:
     margin: float = 0.15  # m around a box that the layer owns: the tracker's position error (p95 0.05-0.22 m)
     max_age: float = 0.5  # s: older tracks are dropped (the tracker publishes at the laser's 10 Hz)
     predict: bool = True  # move boxes to the update time at their tracked velocity
+    # s: a track whose own stamp (its last measurement) is older than the array's by more
+    # is not marked: the tracker's max_coast, beyond which it keeps a track only because the
+    # laser cannot see it; such a prediction is the local planner's input, and a costmap
+    # marks what was measured
+    max_unseen: float = 1.5
 
     def __post_init__(self):
-        if not (self.margin >= 0 and self.max_age > 0):
-            raise ConfigError("dynamic_obstacles: margin >= 0 and max_age > 0 required")
+        if not (self.margin >= 0 and self.max_age > 0 and self.max_unseen >= 0):
+            raise ConfigError("dynamic_obstacles: margin >= 0, max_age > 0 and max_unseen >= 0 required")
 
 
 class DynamicObstacleLayer(Layer):
