@@ -15,6 +15,8 @@ tracker:
   width: 0.5
   gate: 0.8
   accel_noise: 1.0
+  maneuver_accel_noise: 8.0
+  model_switch: 0.1
   measurement_noise: 0.05
   confirm_hits: 3
   max_coast: 1.5

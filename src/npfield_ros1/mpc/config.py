@@ -55,6 +55,9 @@ class MPCConfig:
     evade_speed: float = 1.0  # m/s forward
     evade_accel: float = 2.0  # m/s^2
     evade_yaw_rate: float = 1.5  # rad/s
+    # s an evasion goes on while it checks safe and keeps at least as far from the walkers
+    # as the new plan would (0: re-decide every cycle, which dithers from side to side)
+    evade_commit: float = 1.0
     detour_offset: float = 1.0  # m: lateral shift of the reference tried when a walker blocks the plan
     detour_iterations: int = 5  # SQP steps for a detour candidate (it starts far from the warm start)
     detour_release: float = 3.0  # m: a chosen detour side is kept until no obstacle is this close ahead
@@ -68,7 +71,8 @@ class MPCConfig:
             raise ConfigError("mpc weights must be >= 0")
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
                self.walker_clearance, self.walker_range, self.still_speed, self.align_angle, self.corner_angle,
-               self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance, self.follow_lookahead) < 0 \
+               self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance, self.follow_lookahead,
+               self.evade_commit) < 0 \
                 or self.check_substeps < 1 or not self.corner_yaw_rate > 0 or not self.back_off_speed > 0:
             raise ConfigError("mpc: the margins, walker terms, corner terms and evade_reverse_speed must be >= 0, "
                               "check_substeps >= 1, corner_yaw_rate and back_off_speed > 0")

@@ -72,6 +72,7 @@ class NPFieldMPC:
                                   cfg.walker_speed_margin)
         self.corners = CornerTurns(cfg)
         self.stuck_since = None  # clock time since which the robot has stood with a wall in every plan's way
+        self.evading_since = None  # clock time at which the evasion being executed was chosen
 
     # -- helpers --------------------------------------------------------------------------
     def _shifted(self, ref, sign):
@@ -170,6 +171,14 @@ class NPFieldMPC:
                         break
             if not verdict.safe:
                 fallback = "unsafe_plan"
+            elif self.evading_since is not None and t - self.evading_since < c.evade_commit:
+                # A safe plan back towards the path right after an evasion turns the robot
+                # into the walker's way again: the evasion (continued as the fallbacks'
+                # shifted_previous) goes on while it is safe and no closer to the walkers.
+                Xe = self.exec.rollout(x0, self.plan.U, self.plan.n_plan, tau, self.plan.limits)
+                ve = self.safety.check(Xe, obstacles)
+                if ve.safe and ve.clearance >= verdict.clearance:
+                    fallback = "evading"
         # Standing with a wall in the optimised plan's way: how long (for the back-off).
         blocked = fallback is not None and verdict is not None and not verdict.wall_clear and abs(x0[3]) < 0.05
         self.stuck_since = (self.stuck_since if self.stuck_since is not None else t) if blocked else None
@@ -183,6 +192,10 @@ class NPFieldMPC:
             vals = self.sqp.potential_values(ctx, X, window)
         if plan is not None:  # a continued plan keeps its controls and start time
             self.plan = plan
+        if ":evade_" in status:
+            self.evading_since = t
+        elif fallback is None or not status.endswith(":shifted_previous"):  # the evasion no longer executed
+            self.evading_since = None
         self.prev_X = X
         t_end = time.perf_counter()
         info = {
@@ -275,4 +288,4 @@ class NPFieldMPC:
         return Fallback(Uc, Xc, u0, lim, new_plan, "%s:%s" % (fallback, name), v)
 
     def reset(self):
-        self.plan = self.prev_X = self.detour = self.stuck_since = None
+        self.plan = self.prev_X = self.detour = self.stuck_since = self.evading_since = None

@@ -9,7 +9,8 @@ Pipeline per scan (all positions in the map frame [m], times [s]):
 3. A laser sees only the near faces of a box, so a cluster's centroid lies in front of the
    box centre; the centre is recovered from the box model (the track's heading and the
    configured length x width).
-4. Constant-velocity Kalman filter per track (filterpy), predicted to the scan time;
+4. An interacting-multiple-model filter per track (filterpy's IMM of two constant-velocity
+   Kalman filters: a steady walker and one that starts, stops or turns), predicted to the scan time;
    clusters assigned to tracks by ``scipy.optimize.linear_sum_assignment`` on distance
    with a gate; a cluster that covers two tracks (a crossing) is split between them.
 5. Unassigned clusters start tentative tracks, confirmed after ``confirm_hits`` updates;
@@ -26,7 +27,7 @@ from typing import List, Optional
 import cv2
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
-from filterpy.kalman import KalmanFilter
+from filterpy.kalman import IMMEstimator, KalmanFilter
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -48,7 +49,12 @@ class TrackerConfig:
     length: float = 0.7  # m, box of a walker along its heading (the simulator's default walker)
     width: float = 0.5  # m across
     gate: float = 0.8  # m between a track's prediction and a cluster centre: one walker moves < 0.2 m per scan
-    accel_noise: float = 1.0  # m/s^2 std of the white-acceleration process noise (walkers start, stop and turn)
+    accel_noise: float = 1.0  # m/s^2 std of the white-acceleration noise of the steady model (a standing walker keeps still)
+    # m/s^2 of the manoeuvring model: a walker that sets off at 1.2 m/s breaks the steady model
+    # at once, which alone takes ~0.5 s to follow it; the IMM weighs both models by how well
+    # each explains the scans and follows a start in about two scans.
+    maneuver_accel_noise: float = 8.0
+    model_switch: float = 0.1  # probability per scan of changing between steady and manoeuvring
     measurement_noise: float = 0.05  # m std of a cluster centre
     initial_speed_std: float = 1.0  # m/s: a new track may move at walking speed in any direction
     confirm_hits: int = 3  # updates before a track is published
@@ -61,11 +67,13 @@ class TrackerConfig:
 
     def __post_init__(self):
         pos = ("static_margin", "cluster_distance", "max_cluster_size", "length", "width", "gate", "accel_noise",
-               "measurement_noise", "initial_speed_std", "max_coast", "max_coast_unseen")
+               "measurement_noise", "initial_speed_std", "max_coast", "max_coast_unseen", "maneuver_accel_noise")
         for name in pos:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError("tracker.%s must be positive, got %r" % (name, v))
+        if not 0.0 < self.model_switch < 0.5:
+            raise ConfigError("tracker.model_switch must lie in (0, 0.5), got %r" % self.model_switch)
         if self.min_points < 1 or self.confirm_hits < 1 or not 0 <= self.occupied_threshold <= 100:
             raise ConfigError("tracker: min_points and confirm_hits >= 1, occupied_threshold in 0..100")
 
@@ -153,14 +161,22 @@ def visible_offset(length: float, width: float, heading: float, view: np.ndarray
 
 
 class _Filter:
+    """One track: an IMM over a steady and a manoeuvring constant-velocity model of
+    (x, y, vx, vy); ``kf.x`` and ``kf.P`` are the models' combined estimate."""
+
     def __init__(self, track_id: int, xy, t: float, cfg: TrackerConfig, heading: float):
-        kf = KalmanFilter(dim_x=4, dim_z=2)
-        kf.x = np.array([xy[0], xy[1], 0.0, 0.0])
-        kf.P = np.diag([cfg.measurement_noise ** 2 * 4, cfg.measurement_noise ** 2 * 4,
-                        cfg.initial_speed_std ** 2, cfg.initial_speed_std ** 2])
-        kf.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
-        kf.R = np.eye(2) * cfg.measurement_noise ** 2
-        self.kf, self.id, self.born, self.t, self.last_update = kf, track_id, t, t, t
+        models = []
+        for _ in range(2):
+            kf = KalmanFilter(dim_x=4, dim_z=2)
+            kf.x = np.array([xy[0], xy[1], 0.0, 0.0])
+            kf.P = np.diag([cfg.measurement_noise ** 2 * 4, cfg.measurement_noise ** 2 * 4,
+                            cfg.initial_speed_std ** 2, cfg.initial_speed_std ** 2])
+            kf.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+            kf.R = np.eye(2) * cfg.measurement_noise ** 2
+            models.append(kf)
+        p = cfg.model_switch
+        self.kf = IMMEstimator(models, np.array([0.9, 0.1]), np.array([[1.0 - p, p], [p, 1.0 - p]]))
+        self.id, self.born, self.t, self.last_update = track_id, t, t, t
         self.hits = 1
         self.heading = heading
         self.heading_known = False
@@ -169,14 +185,20 @@ class _Filter:
         dt = t - self.t
         if dt <= 0:
             return
-        self.kf.F = np.array([[1.0, 0, dt, 0], [0, 1.0, 0, dt], [0, 0, 1.0, 0], [0, 0, 0, 1.0]])
-        # State order (x, y, vx, vy): derivatives grouped, not dimensions.
-        self.kf.Q = Q_discrete_white_noise(dim=2, dt=dt, var=cfg.accel_noise ** 2, block_size=2, order_by_dim=False)
+        F = np.array([[1.0, 0, dt, 0], [0, 1.0, 0, dt], [0, 0, 1.0, 0], [0, 0, 0, 1.0]])
+        for kf, accel in zip(self.kf.filters, (cfg.accel_noise, cfg.maneuver_accel_noise)):
+            kf.F = F
+            # State order (x, y, vx, vy): derivatives grouped, not dimensions.
+            kf.Q = Q_discrete_white_noise(dim=2, dt=dt, var=accel ** 2, block_size=2, order_by_dim=False)
         self.kf.predict()
         self.t = t
 
     def update(self, xy, t: float, cfg: TrackerConfig, R=None):
-        self.kf.update(np.asarray(xy, dtype=float), R=R)
+        z = np.asarray(xy, dtype=float)
+        default = np.eye(2) * cfg.measurement_noise ** 2
+        for kf in self.kf.filters:  # the IMM's update takes no R of its own
+            kf.R = default if R is None else R
+        self.kf.update(z)
         self.hits += 1
         self.last_update = t
         vx, vy = self.kf.x[2], self.kf.x[3]

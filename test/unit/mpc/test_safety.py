@@ -152,3 +152,34 @@ def test_an_escape_uses_the_base_limits_where_the_comfort_limits_are_too_slow(mp
             assert fb.status.startswith("unsafe_plan:evade_") and fb.limits is not None
             assert abs(fb.u0[0]) > cfg.limits.a_max  # harder than the comfort limits allow
     assert safe == {"comfort": False, "base": True}, safe
+
+
+def _evasion_cycles(mpc, cycles=12):
+    """Statuses of control cycles 0.1 s apart from a standing start, a walker coming at
+    the robot from the left at 1 m/s, 2.5 m away; the base executes each command exactly."""
+    grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
+    x = np.array([3.0, 3.0, 0.0, 0.0])
+    path = np.array([[3.0, 3.0], [7.5, 3.0]])
+    mpc.reset()
+    statuses = []
+    for k in range(cycles):
+        t = 0.1 * k
+        walker = ObstacleSet([MovingObstacle(3.0, 5.5 - t, -math.pi / 2, 0.0, -1.0)])
+        u, _, info = mpc.step(x, path, grid, walker, t=t)
+        statuses.append(info["status"])
+        lim = info["limits"] or mpc.cfg.limits  # u is (acceleration, yaw rate)
+        x = mpc.exec.segment(x, u[0], u[1], 0.1, lim.v_min, lim.v_max)
+    return statuses
+
+
+def test_an_evasion_goes_on_rather_than_turning_back_into_the_walkers_way(mpc):
+    statuses = _evasion_cycles(mpc)
+    first = next(k for k, s in enumerate(statuses) if ":evade_" in s)
+    assert any(s.startswith("evading:") for s in statuses[first + 1:first + 6]), statuses
+    saved = mpc.cfg.evade_commit
+    mpc.cfg.evade_commit = 0.0  # re-deciding every cycle: never "evading"
+    try:
+        assert not any(s.startswith("evading:") for s in _evasion_cycles(mpc)), statuses
+    finally:
+        mpc.cfg.evade_commit = saved
+        mpc.reset()

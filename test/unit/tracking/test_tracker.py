@@ -14,10 +14,10 @@ from npfield_ros1.tracking import ObstacleTracker, ScanView, TrackerConfig, Trac
 from npfield_ros1.tracking.tracker import visible_offset
 
 
-def _run(walkers, seconds=12.0):
+def _run(walkers, seconds=12.0, tracker=TrackerConfig()):
     cfg = WorldConfig(map=WorldMapConfig(generator="empty", size=12.0), start=[2.0, 6.0, 0.0], walkers=walkers)
     w = SimWorld(cfg)
-    trk = ObstacleTracker(TrackerConfig())
+    trk = ObstacleTracker(tracker)
     trk.set_static_map(cartographer_grid(w.grid, GlobalMapConfig()))
     ang = cfg.laser.angles
     log = []
@@ -174,3 +174,22 @@ def test_a_static_map_too_coarse_to_explain_returns_is_refused_and_the_old_one_k
     with pytest.raises(TrackingError, match="10000 m cells"):
         trk.set_static_map(GridMap(np.full((120, 120), 100, np.int8), 1e4))  # a wrong resolution
     assert len(trk.dynamic_points(wall)) == 0  # the previous map is kept
+
+
+def _speeds(log):
+    m = _matched(log, 0)
+    return {round(t, 1): math.hypot(tr.vx, tr.vy) for (t, tracks, _), x in zip(log, m) if x[1] is not None
+            for tr in tracks if tr.id == x[1]}
+
+
+def test_a_walker_setting_off_from_standing_is_followed_within_a_few_scans():
+    # Stands 4 s in front of the robot, then walks across at 1.2 m/s: the steady model
+    # keeps the standing track still, the manoeuvring one follows the start.
+    walker = [WalkerConfig(waypoints=[[6.0, 3.0], [6.0, 10.0]], speed=1.2, mode="once", start_delay=4.0)]
+    speed = _speeds(_run(walker, seconds=6.0))
+    standing = [v for t, v in speed.items() if 2.0 <= t <= 4.0]
+    assert standing and max(standing) < 0.15  # planned as standing (the MPC's still_speed)
+    assert speed[4.4] > 0.8, speed  # 0.4 s after it set off
+    # One model (the manoeuvring one no faster than the steady one) lags behind.
+    single = _speeds(_run(walker, seconds=6.0, tracker=TrackerConfig(maneuver_accel_noise=1.0)))
+    assert single[4.4] < speed[4.4] - 0.1, (single[4.4], speed[4.4])
