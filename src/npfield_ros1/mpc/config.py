@@ -33,7 +33,7 @@ class MPCConfig:
     walker_clearance: float = 0.9  # m centre to centre: the body's half-diagonal 0.6 + a walker's half-width 0.3
     walker_range: float = 6.0  # m: walkers farther than this do not enter the cost
     still_speed: float = 0.15  # m/s: slower tracks are planned as standing (a standing person's tracked velocity is noise)
-    people_speed: float = 0.2  # m/s desired next to a tracked person: one can step out at 1.4 m/s
+    people_speed: float = 0.1  # m/s desired next to a tracked person: one can step out at 1.4 m/s, and a crawl leaves the escapes time
     people_near: float = 1.5  # m centre to centre: people_speed at or below this
     people_far: float = 3.0  # m: the full speed from this distance on (linear between)
     check_substeps: int = 5  # samples per stage in the safety check (0.1 s at dt 0.5)

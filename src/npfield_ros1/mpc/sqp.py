@@ -190,7 +190,7 @@ class GaussNewtonSQP:
                 while alpha > 1e-3:
                     Ut = U + alpha * dU
                     Xt = self.rollout(x0, Ut)
-                    vt, jt = self.potential(ctx, Xt, window)
+                    vt = self.potential_values(ctx, Xt, window)
                     if self.cost(Xt, Ut, ref, vt, walkers) <= cur:
                         break
                     alpha *= 0.5
@@ -200,7 +200,10 @@ class GaussNewtonSQP:
             X = self.rollout(x0, U)
             reach = c.limits.a_max * c.dt * np.arange(len(X))
             X[:, 3] = np.clip(X[:, 3], np.minimum(c.limits.v_min, x0[3] + reach), np.maximum(c.limits.v_max, x0[3] - reach))
-            vals, jac = self.potential(ctx, X, window)
+            if it == budget - 1:  # no QP follows: the values alone (a GPT's backward pass is a third of a cycle)
+                vals = self.potential_values(ctx, X, window)
+            else:
+                vals, jac = self.potential(ctx, X, window)
             if np.linalg.norm(alpha * dU) < c.tol:
                 break
         else:

@@ -154,7 +154,7 @@ def test_an_escape_uses_the_base_limits_where_the_comfort_limits_are_too_slow(mp
     assert safe == {"comfort": False, "base": True}, safe
 
 
-def _evasion_cycles(mpc, cycles=12):
+def _evasion_cycles(mpc, cycles=14):
     """Statuses of control cycles 0.1 s apart from a standing start, a walker coming at
     the robot from the left at 1 m/s, 2.5 m away; the base executes each command exactly."""
     grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
@@ -175,7 +175,7 @@ def _evasion_cycles(mpc, cycles=12):
 def test_an_evasion_goes_on_rather_than_turning_back_into_the_walkers_way(mpc):
     statuses = _evasion_cycles(mpc)
     first = next(k for k, s in enumerate(statuses) if ":evade_" in s)
-    assert any(s.startswith("evading:") for s in statuses[first + 1:first + 6]), statuses
+    assert any(s.startswith("evading:") for s in statuses[first + 1:first + 11]), statuses  # within evade_commit
     saved = mpc.cfg.evade_commit
     mpc.cfg.evade_commit = 0.0  # re-deciding every cycle: never "evading"
     try:
