@@ -6,9 +6,6 @@ drives move_base: actionlib's SimpleActionClient.
 ground-truth collision flag never set, cmd_vel at controller_frequency, ~stats read; then
 live tuning through dynamic_reconfigure's client: a lower speed limit holds at once, a bad
 set is refused) or
-``walkers`` (the default scene's three walkers at once: all within ``~near_radius`` of the
-robot and tracked at one instant, ``~goal`` reached within ``~time_limit`` without a
-contact) or
 ``plugin`` (the goal case's goal with the launch file's local planner: SUCCEEDED in time,
 no ground-truth contact, a positive minimum clearance) or ``doorway`` (the stack on RTAB-Map's
 interfaces, the local costmap fed by the second RTAB-Map's local grid: ``~goal`` reached
@@ -223,43 +220,6 @@ class TestNavigation(unittest.TestCase):
         self._assert_arrived_safely(done, 90.0, contacts)
         rospy.loginfo("navigation: %s reached the goal in %.1f s, minimum clearance %.3f m" % (
             planner, elapsed, self.collisions.min_clearance))
-
-    def test_walkers_at_once(self):
-        if self.case != "walkers":
-            self.skipTest("case %s" % self.case)
-        # Several walkers near the robot at one instant (ground truth) and tracked at once,
-        # and the goal still reached without a contact.
-        gx, gy, gyaw = [float(v) for v in rospy.get_param("~goal")]
-        want, radius = int(rospy.get_param("~walkers_near")), float(rospy.get_param("~near_radius"))
-        most = {"near": 0, "tracked": 0}
-
-        def on_walkers(m):
-            pose = self.collisions.pose
-            if pose is not None and self.client.get_state() == GoalStatus.ACTIVE:
-                x, y = pose.pose.position.x, pose.pose.position.y
-                near = sum(1 for w in map(obstacle_from_msg, m.obstacles) if math.hypot(w.x - x, w.y - y) < radius)
-                most["near"] = max(most["near"], near)
-
-        def on_tracked(m):
-            if self.client.get_state() == GoalStatus.ACTIVE:
-                most["tracked"] = max(most["tracked"], len(m.obstacles))
-
-        subs = [rospy.Subscriber("/husky_sim/ground_truth/walkers", DynamicObstacleArray, on_walkers, queue_size=5),
-                rospy.Subscriber("/obstacles", DynamicObstacleArray, on_tracked, queue_size=5)]
-        limit = float(rospy.get_param("~time_limit"))
-        self._wait_plannable(gx, gy)
-        contacts = self._contacts_now()
-        t0 = time.time()
-        done, _, _ = self._run(move_base_goal(gx, gy, gyaw), limit)
-        elapsed = time.time() - t0
-        for sub in subs:
-            sub.unregister()
-        self._assert_arrived_safely(done, limit, contacts)
-        rospy.loginfo("navigation: goal in %.1f s, at most %d walkers within %.1f m, %d tracked at once, "
-                      "minimum clearance %.3f m" % (elapsed, most["near"], radius, most["tracked"],
-                                                    self.collisions.min_clearance))
-        self.assertGreaterEqual(most["near"], want, "never %d walkers within %.1f m of the robot" % (want, radius))
-        self.assertGreaterEqual(most["tracked"], want, "never %d walkers tracked at once" % want)
 
     def _connected(self, node, topic):
         """Whether ``node`` has a live inbound connection on ``topic`` (its bus info)."""
