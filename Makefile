@@ -82,11 +82,11 @@ test-install:
 	VENV=$(VENV) bash test/install/check_install.sh
 
 test-ros:
-	@pass=0; fail=0; for t in test/rostest/*.test; do \
+	@pass=0; fail=0; failed=""; for t in test/rostest/*.test; do \
 	  echo "== rostest $$t"; \
-	  if bash -c '$(RUN) rostest npfield_ros1 '"$$(basename $$t)"; then pass=$$((pass+1)); else fail=$$((fail+1)); echo "FAILED: $$t"; fi; \
+	  if bash -c '$(RUN) rostest npfield_ros1 '"$$(basename $$t)"; then pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed $$t"; echo "FAILED: $$t"; fi; \
 	done; \
-	echo "rostest: $$pass passed, $$fail failed"; test $$fail -eq 0
+	echo "rostest: $$pass passed, $$fail failed$${failed:+:$$failed}"; test $$fail -eq 0
 
 bench: setup
 	$(RUN) python benchmarks/bench_dataset.py

@@ -232,8 +232,17 @@ class TestBadInputNodes(unittest.TestCase):
                              "an obstacle of NaN length")
         self._expect_counted(cm_rej, lambda: obs_pub.publish(obstacles_msg("nowhere", 0.7)),
                              "obstacles in an unknown frame")
+        # Still updating. A standing robot's window publishes only what changes (as costmap_2d
+        # does), so the proof is the update count on /diagnostics going up.
+        def updates_after(after, more_than=-1):
+            st = self._status("local_costmap: costmap", lambda st: any(
+                kv.key == "updates" and int(kv.value) > more_than for kv in st.values), after, 5.0)
+            return None if st is None else [int(kv.value) for kv in st.values if kv.key == "updates"][0]
+
         t_ok = time.time()
-        self.assertIsNotNone(costmap.wait_after(t_ok, timeout=5.0), "the costmap stopped publishing")
+        before = updates_after(rospy.get_time())
+        self.assertIsNotNone(before, "no costmap diagnostics")
+        self.assertIsNotNone(updates_after(rospy.get_time(), before), "the costmap stopped updating")
         self.assertIsNotNone(obstacles.wait_after(t_ok, lambda m: m.header.frame_id == "map"
                                                   and len(m.obstacles) > 0, timeout=5.0),
                              "the tracker stopped tracking")

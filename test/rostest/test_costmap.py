@@ -65,7 +65,7 @@ class TestCostmap(unittest.TestCase):
     def test_walls_and_walkers_without_trails(self):
         m = self.map.msgs[-1]
         mv = _values(m)
-        seen, found, stray_max = 0, 0, 0
+        seen, found, stray_max, last_stray = 0, 0, 0, set()
         t_end = time.time() + 12.0
         while time.time() < t_end:  # the walkers cross the laser's view several times
             time.sleep(0.7)
@@ -88,17 +88,29 @@ class TestCostmap(unittest.TestCase):
                 if min(cx, cy, 12.0 - cx, 12.0 - cy) > 1.5 and lo[0] < cx < hi[0] and lo[1] < cy < hi[1]:
                     seen += 1  # a walker in the window, away from the walls: lethal where it is (the tracker's lag)
                     found += np.hypot(*(pts - [cx, cy]).T).min() < 0.45
-            # No trail: lethal cells are walls' or near a walker's current position.
+            # No trail: lethal cells are walls' or near a walker's current position. A trail is
+            # marks left behind, so it stays where it is: cells stray in two snapshots running
+            # count (a track lagging a walker's turn is a blob that moves on with the next scans).
             far = lethal & ~wall
+            stray_cells = set()
             if far.any():
                 fp = centres[far]
                 wc = centres[wall][:: max(1, wall.sum() // 400)]
                 d_w = np.min([np.hypot(*(fp - c).T) for c in wc], axis=0)
                 d_k = np.min([np.hypot(*(fp - c).T) for c in walkers], axis=0)
-                stray_max = max(stray_max, int(((d_w > 0.3) & (d_k > 0.8)).sum()))
+                stray = (d_w > 0.3) & (d_k > 0.8)
+                stray_cells = set(zip(row[far][stray].tolist(), col[far][stray].tolist()))
+            kept = stray_cells & last_stray
+            last_stray = stray_cells
+            if len(kept) > stray_max:
+                stray_max = len(kept)
+                stray_at = (np.mean(sorted(kept), 0) * m.info.resolution, walkers.round(2).tolist())
+        where = ("%d cells, around (y, x) %s m from the map origin; walkers at %s" % ((stray_max,) + stray_at)
+                 if stray_max else "none")
+        rospy.loginfo("costmap: lethal cells kept away from walls and walkers: %s" % where)
         self.assertGreater(seen, 3, "no walker in the local window during the test")
         self.assertGreaterEqual(found / seen, 0.8, "walkers missing from the local costmap (%d of %d)" % (seen - found, seen))
-        self.assertLess(stray_max, 10, "lethal cells away from walls and walkers: a trail")
+        self.assertLess(stray_max, 10, "lethal cells away from walls and walkers, kept: a trail (%s)" % where)
 
     def test_updates_reassemble_to_the_full_costmap(self):
         """Full grids and updates, applied in arrival order, give the grid that a new

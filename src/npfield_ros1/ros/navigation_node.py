@@ -65,8 +65,14 @@ class NavigationNode:
         # Live tuning where the plugin offers it (the NPField plugins), as ~<LocalPlanner>.
         self.tuning = LiveTuning(local_planner, "~" + short) if hasattr(local_planner, "reconfigure") else None
         self.server = actionlib.ActionServer(self.name, MoveBaseAction, self.on_goal, self.on_cancel, auto_start=False)
-        self.lock = self.server.lock  # one lock for goals, cancels and the control cycle (callbacks hold it already)
+        # Goals and cancels are booked under actionlib's lock (its callbacks hold it already) and
+        # reach the navigator between cycles, so a cancel never waits for a cycle in progress;
+        # the navigator itself is stepped by one thread at a time (the cycle or make_plan).
+        self.lock = self.server.lock
+        self.step_lock = threading.Lock()
         self.handle = None  # the goal being pursued
+        self.pending = []  # navigator calls booked by goals and cancels, applied at the next cycle
+        self.generation = 0  # bumped by each goal and cancel: a cycle begun before one sends nothing
         self.stop_cycles = 0  # zero commands still to send after a goal ended
         self.last_plan = None
         self.missed = 0
@@ -103,13 +109,15 @@ class NavigationNode:
             self.handle.set_canceled(MoveBaseResult(), "preempted by a newer goal")
         handle.set_accepted("accepted")
         self.handle = handle
-        self.navigator.set_goal(g, rospy.get_time())
+        self.pending.append(("set_goal", g, rospy.get_time()))
+        self.generation += 1
         self.pub_goal.publish(self.goals.pose_msg(g))
 
     def on_cancel(self, handle):
         if self.handle is None or handle.get_goal_id().id != self.handle.get_goal_id().id:
             return
-        self.navigator.cancel("cancelled")
+        self.pending.append(("cancel", "cancelled"))
+        self.generation += 1
         handle.set_canceled(MoveBaseResult(), "cancelled")
         self.handle = None
         self._send(STOP)  # stop now, not at the next cycle
@@ -124,7 +132,7 @@ class NavigationNode:
             start = self.goals.read(req.start) if req.start.header.frame_id else snap.pose
             if snap.global_grid is None or start is None:
                 raise NavigationError("no global costmap or robot pose yet")
-            with self.lock:
+            with self.step_lock:
                 res = self.navigator.global_planner.make_plan(snap.global_grid, start, goal)
         except (NavigationError,) + INPUT_ERRORS as exc:
             rospy.logwarn("%s: make_plan: %s" % (self.name, exc))
@@ -172,16 +180,22 @@ class NavigationNode:
         t0 = time.perf_counter()
         snap = self.inputs.snapshot()
         now = rospy.get_time()
-        with self.lock:
-            if self.tuning is not None:
-                self.tuning.apply()  # between cycles: never half a set
-            nav = self.navigator
-            if not nav.active:
-                if self.stop_cycles > 0:
-                    self.stop_cycles -= 1
-                    self._send(STOP)
-                self.status = (nav.message or "idle", DiagnosticStatus.OK, nav.state)
-                return
+        nav = self.navigator
+        with self.step_lock:
+            with self.lock:
+                if self.tuning is not None:
+                    self.tuning.apply()  # between cycles: never half a set
+                for call in self.pending:
+                    getattr(nav, call[0])(*call[1:])
+                del self.pending[:]
+                generation = self.generation
+                if not nav.active:
+                    if self.stop_cycles > 0:
+                        self.stop_cycles -= 1
+                        self._send(STOP)
+                    self.status = (nav.message or "idle", DiagnosticStatus.OK, nav.state)
+                    return
+            # The step runs outside actionlib's lock: goals and cancels are booked meanwhile.
             if snap.problems:
                 nav.hold(now)
                 cmd, st, state = STOP, None, "STOPPED"
@@ -190,18 +204,21 @@ class NavigationNode:
                 cmd, st = nav.step(now, snap.pose, snap.velocity, snap.global_grid, snap.local_grid, snap.obstacles,
                                    snap.local_pose)
                 state, message = st.state, st.message
-            self._send(cmd)
-            t_pub = rospy.get_time()
-            level = DiagnosticStatus.ERROR if snap.problems or state == ABORTED else (
-                DiagnosticStatus.WARN if snap.warnings else DiagnosticStatus.OK)
-            self.status = ("; ".join([message] + snap.warnings), level, state)
-            self._report(st, snap, message)
-            if st is not None:
-                self._publish_plans(st)
-                if self.pub_horizon.get_num_connections() > 0:
-                    self.pub_horizon.publish(horizon_markers(st.local_plan, self.navigator.cfg.footprint, snap.obstacles,
-                                                             self.plan_dt, self.cfg.global_frame, rospy.Time.now()))
-            self._publish_stats(st, state, message, snap, t_pub, time.perf_counter() - t0)
+            with self.lock:
+                if self.generation != generation:
+                    return  # a goal or cancel came during the step: this command is for the old one
+                self._send(cmd)
+                t_pub = rospy.get_time()
+                level = DiagnosticStatus.ERROR if snap.problems or state == ABORTED else (
+                    DiagnosticStatus.WARN if snap.warnings else DiagnosticStatus.OK)
+                self.status = ("; ".join([message] + snap.warnings), level, state)
+                self._report(st, snap, message)
+        if st is not None:
+            self._publish_plans(st)
+            if self.pub_horizon.get_num_connections() > 0:
+                self.pub_horizon.publish(horizon_markers(st.local_plan, nav.cfg.footprint, snap.obstacles,
+                                                         self.plan_dt, self.cfg.global_frame, rospy.Time.now()))
+        self._publish_stats(st, state, message, snap, t_pub, time.perf_counter() - t0)
 
     def on_potential(self, _event):
         """~potential at its own rate while someone watches: evaluated outside the control
