@@ -148,6 +148,7 @@ class NPFieldMPC:
         t_solve = time.perf_counter()
         fallback = None
         verdict = None
+        known = {}  # candidates already rolled out and checked this cycle: name -> (X, verdict)
         if status == "solver_failed" or not np.all(np.isfinite(U)):
             fallback = "solver_failed"
         else:
@@ -177,6 +178,7 @@ class NPFieldMPC:
                 # shifted_previous) goes on while it is safe and no closer to the walkers.
                 Xe = self.exec.rollout(x0, self.plan.U, self.plan.n_plan, tau, self.plan.limits)
                 ve = self.safety.check(Xe, obstacles)
+                known["shifted_previous"] = (Xe, ve)
                 if ve.safe and ve.clearance >= verdict.clearance:
                     fallback = "evading"
         # Standing with a wall in the optimised plan's way: how long (for the back-off).
@@ -186,7 +188,7 @@ class NPFieldMPC:
         limits = None
         plan = ExecutedPlan(U, n, t)  # what the next cycle continues from
         if fallback is not None:
-            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref, path)
+            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref, path, known)
             U, X, u0, limits, plan, status, verdict = fb.U, fb.X, fb.u0, fb.limits, fb.plan, fb.status, fb.verdict
             # info describes the plan executed, not the optimised one it replaced.
             vals = self.sqp.potential_values(ctx, X, window)
@@ -216,7 +218,7 @@ class NPFieldMPC:
         h = float(ref[min(2, len(ref) - 1), 2])
         return h if abs(wrap_angle(h - x0[2])) > self.cfg.align_angle else None
 
-    def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles, ref=None, path=None):
+    def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles, ref=None, path=None, known=None):
         """The executed plan when the optimised one is unusable, the first that checks safe
         of: 0) with a wall in its way, the global path followed by pure pursuit; 1) the
         optimised plan up to its first unsafe stage, braking from there (keeps
@@ -226,7 +228,8 @@ class NPFieldMPC:
         executed, continued from now (it checked safe when chosen); 4) braking now;
         5) an evasion, when even a stop is reached by a walker's predicted box. With none
         safe: the wall-clear candidate that keeps farthest from the obstacles (braking
-        when none is wall-clear). All are rolled out as the base executes them.
+        when none is wall-clear). All are rolled out as the base executes them; ``known``
+        holds the (X, verdict) of candidates the cycle already rolled out and checked.
 
         Returns a :class:`Fallback`."""
         c, n = self.cfg, self.cfg.horizon
@@ -263,8 +266,11 @@ class NPFieldMPC:
         chosen, best_key, safe_escapes = None, None, []
         for cand in candidates + evasions:
             name, Uc, n_plan, shift, lim, _ = cand
-            Xc = ex.rollout(x0, Uc, n_plan, shift, lim)
-            v = self.safety.check(Xc, obstacles)
+            if known and name in known:
+                Xc, v = known[name]
+            else:
+                Xc = ex.rollout(x0, Uc, n_plan, shift, lim)
+                v = self.safety.check(Xc, obstacles)
             if v.safe and not name.startswith("evade_"):
                 chosen = (cand, Xc, v)
                 break
