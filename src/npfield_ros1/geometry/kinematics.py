@@ -55,6 +55,9 @@ def rk4_step(state, u, dt: float, substeps: int = 4) -> np.ndarray:
     s = np.asarray(state, dtype=np.float64)
     u = np.asarray(u, dtype=np.float64)
     h = dt / substeps
+    if s.shape == (4,) and u.shape == (2,):
+        return np.array(_rk4_one(float(s[0]), float(s[1]), float(s[2]), float(s[3]), float(u[0]), float(u[1]), h,
+                                 substeps))
     for _ in range(substeps):
         k1 = unicycle_rhs(s, u)
         k2 = unicycle_rhs(s + 0.5 * h * k1, u)
@@ -62,6 +65,24 @@ def rk4_step(state, u, dt: float, substeps: int = 4) -> np.ndarray:
         k4 = unicycle_rhs(s + h * k3, u)
         s = s + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     return s
+
+
+def _rk4_one(x, y, th, v, a, w, h, substeps):
+    """:func:`rk4_step` for one state in plain floats: the fallbacks' rollouts integrate one
+    state a few hundred times per candidate, where numpy's per-call overhead is most of
+    the cost (about 15x slower)."""
+    for _ in range(substeps):
+        # k = (v cos th, v sin th, w, a) at the four RK4 points; w and a are constant.
+        v2, th2 = v + 0.5 * h * a, th + 0.5 * h * w
+        th4, v4 = th + h * w, v + h * a
+        c1, s1 = v * math.cos(th), v * math.sin(th)
+        c2, s2 = v2 * math.cos(th2), v2 * math.sin(th2)
+        # k3 is evaluated at the same heading and speed as k2 (they depend only on th, v).
+        c4, s4 = v4 * math.cos(th4), v4 * math.sin(th4)
+        x += h / 6.0 * (c1 + 4.0 * c2 + c4)
+        y += h / 6.0 * (s1 + 4.0 * s2 + s4)
+        th, v = th4, v4
+    return x, y, th, v
 
 
 def exact_step(state, u, dt: float) -> np.ndarray:

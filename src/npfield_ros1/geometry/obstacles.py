@@ -87,8 +87,8 @@ class ObstacleSet:
         if not self.obstacles:
             return np.full(len(fp), np.inf)
         times = np.asarray(times, dtype=np.float64)
-        boxes = np.stack([transform_points(rectangle_polygon(o.length, o.width), p)
-                          for o in self.obstacles for p in o.pose_at(times)])  # (M*N, 4, 2)
+        boxes = np.concatenate([transform_points(rectangle_polygon(o.length, o.width), o.pose_at(times))
+                                for o in self.obstacles])  # (M*N, 4, 2)
         robots = np.concatenate([fp] * len(self.obstacles))  # (M*N, K, 2)
         return polygon_distances(robots, boxes).reshape(len(self.obstacles), len(fp)).min(axis=0)
 

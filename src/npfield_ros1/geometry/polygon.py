@@ -91,10 +91,16 @@ def validate_pose(pose, name: str = "pose") -> np.ndarray:
 
 
 def transform_points(points_base: np.ndarray, pose) -> np.ndarray:
-    """Map ``(N, 2)`` body-frame points to the parent frame of ``pose = (x, y, theta)``."""
-    x, y, th = pose
-    c, s = math.cos(th), math.sin(th)
+    """Map ``(K, 2)`` body-frame points to the parent frame of ``pose = (x, y, theta)``;
+    for poses ``(..., 3)``, the points under each of them: ``(..., K, 2)``."""
     pts = np.asarray(points_base, dtype=np.float64)
+    poses = np.asarray(pose, dtype=np.float64)
+    if poses.ndim > 1:
+        x, y, th = (poses[..., i, None] for i in range(3))  # (..., 1)
+        c, s = np.cos(th), np.sin(th)
+        return np.stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]], axis=-1)
+    x, y, th = poses
+    c, s = math.cos(th), math.sin(th)
     return np.stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]], axis=-1)
 
 

@@ -72,7 +72,7 @@ class SafetyCheck:
             # Obstacles against the sub-steps too: a 1.2 m/s walker crosses 0.6 m in a stage.
             sub = np.linspace(0.0, 1.0, self.substeps + 1)[1:]
             t_dense = ((np.arange(n)[:, None] + sub[None, :]) * self.dt).ravel()
-            rob = np.stack([transform_points(self.footprint, p) for p in dense.reshape(-1, 3)])
+            rob = transform_points(self.footprint, dense.reshape(-1, 3))  # (N * S, K, 2)
             # The prediction as tracked grades plans that all fail the margins: the one
             # that keeps farthest from where the walker is heading is chosen.
             d_dense = obstacles.footprint_distances(rob, t_dense)  # (N * S,)

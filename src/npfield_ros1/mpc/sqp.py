@@ -105,57 +105,51 @@ class GaussNewtonSQP:
         c, n = self.cfg, self.cfg.horizon
         fx, A, B = self.lin(X[:-1].T, U.T)
         fx, A, B = np.array(fx), np.array(A), np.array(B)  # (4, N), (4, 4N), (4, 2N)
+        iu, ix = 6 * np.arange(n), 6 * np.arange(n) + 2  # (N,) where u_k and x_{k+1} sit in w
         H = np.zeros((self.nv, self.nv))
         g = np.zeros(self.nv)
+        H[iu, iu] = 2 * c.w_a
+        H[iu + 1, iu + 1] = 2 * c.w_w
+        g[iu] = 2 * c.w_a * U[:, 0]
+        g[iu + 1] = 2 * c.w_w * U[:, 1]
+        e = X[1:] - ref  # (N, 4)
+        e[:, 2] = wrap_angle(e[:, 2])
         wt = self.weights()
-        for k in range(n):
-            iu, ix = 6 * k, 6 * k + 2
-            H[iu, iu] += 2 * c.w_a
-            H[iu + 1, iu + 1] += 2 * c.w_w
-            g[iu] += 2 * c.w_a * U[k, 0]
-            g[iu + 1] += 2 * c.w_w * U[k, 1]
-            e = X[k + 1] - ref[k]
-            e[2] = wrap_angle(e[2])
-            H[ix:ix + 4, ix:ix + 4] += 2 * np.diag(wt[k])
-            g[ix:ix + 4] += 2 * wt[k] * e
-            # Gauss-Newton on r = sqrt(w_o J): r r' = w_o J' J' / (4 J), r r_x = w_o J' / 2.
-            jk = max(vals[k], 1e-6)
-            grad = np.zeros(4)
-            grad[:3] = jac[k]
-            H[ix:ix + 4, ix:ix + 4] += 2 * c.w_obstacle * np.outer(grad, grad) / (4 * jk)
-            g[ix:ix + 4] += c.w_obstacle * grad
+        # Gauss-Newton on r = sqrt(w_o J): r r' = w_o J' J' / (4 J), r r_x = w_o J' / 2.
+        grad = np.zeros((n, 4))
+        grad[:, :3] = jac
+        jk = np.maximum(vals, 1e-6)
+        blocks = 2 * c.w_obstacle * grad[:, :, None] * grad[:, None, :] / (4 * jk[:, None, None])  # (N, 4, 4)
+        blocks[:, np.arange(4), np.arange(4)] += 2 * wt
+        rows = ix[:, None] + np.arange(4)  # (N, 4)
+        H[rows[:, :, None], rows[:, None, :]] += blocks
+        g[rows] += 2 * wt * e + c.w_obstacle * grad
         if walkers is not None and len(walkers[1]) and c.w_walker > 0:
             # Gauss-Newton on r = sqrt(w) (R - |p - q|) inside a walker's predicted disc:
             # the model may under-predict a fast walker, the prediction does not.
             pen, unit = self.walker_penetration(X, walkers)
             for k, m in zip(*np.nonzero(pen)):
-                ix = 6 * k + 2
+                j = 6 * k + 2
                 J = -np.sqrt(c.w_walker) * unit[k, m]  # (2,) d r / d (x, y)
-                H[ix:ix + 2, ix:ix + 2] += 2 * np.outer(J, J)
-                g[ix:ix + 2] += 2 * J * np.sqrt(c.w_walker) * pen[k, m]
-        H += 1e-6 * np.eye(self.nv)
+                H[j:j + 2, j:j + 2] += 2 * np.outer(J, J)
+                g[j:j + 2] += 2 * J * np.sqrt(c.w_walker) * pen[k, m]
+        H[np.arange(self.nv), np.arange(self.nv)] += 1e-6
         # Linearised dynamics: dx_{k+1} - A_k dx_k - B_k du_k = f(x_k, u_k) - x_{k+1}, dx_0 = 0.
         Aeq = np.zeros((4 * n, self.nv))
-        beq = np.zeros(4 * n)
-        for k in range(n):
-            r = slice(4 * k, 4 * k + 4)
-            Aeq[r, 6 * k + 2:6 * k + 6] = np.eye(4)
-            Aeq[r, 6 * k:6 * k + 2] = -B[:, 2 * k:2 * k + 2]
-            if k > 0:
-                Aeq[r, 6 * (k - 1) + 2:6 * (k - 1) + 6] = -A[:, 4 * k:4 * k + 4]
-            beq[r] = fx[:, k] - X[k + 1]
+        r4 = 4 * np.arange(n)[:, None] + np.arange(4)  # (N, 4) rows of stage k's constraints
+        Aeq[r4[:, :, None], rows[:, None, :]] = np.eye(4)
+        Aeq[r4[:, :, None], (iu[:, None] + np.arange(2))[:, None, :]] = -B.reshape(4, n, 2).transpose(1, 0, 2)
+        Aeq[r4[1:, :, None], rows[:-1, None, :]] = -A.reshape(4, n, 4).transpose(1, 0, 2)[1:]
+        beq = (fx.T - X[1:]).ravel()
         lim = c.limits
         lbx, ubx = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
-        for k in range(n):
-            lbx[6 * k] = -lim.a_max - U[k, 0]
-            ubx[6 * k] = lim.a_max - U[k, 0]
-            lbx[6 * k + 1] = -lim.w_max - U[k, 1]
-            ubx[6 * k + 1] = lim.w_max - U[k, 1]
-            # A base moving outside the limits (backing away from a walker) gets back inside
-            # them at a_max: the speed bounds are what is reachable by each stage.
-            reach = lim.a_max * c.dt * (k + 1)
-            lbx[6 * k + 5] = min(lim.v_min, x0[3] + reach) - X[k + 1, 3]
-            ubx[6 * k + 5] = max(lim.v_max, x0[3] - reach) - X[k + 1, 3]
+        lbx[iu], ubx[iu] = -lim.a_max - U[:, 0], lim.a_max - U[:, 0]
+        lbx[iu + 1], ubx[iu + 1] = -lim.w_max - U[:, 1], lim.w_max - U[:, 1]
+        # A base moving outside the limits (backing away from a walker) gets back inside
+        # them at a_max: the speed bounds are what is reachable by each stage.
+        reach = lim.a_max * c.dt * np.arange(1, n + 1)
+        lbx[iu + 5] = np.minimum(lim.v_min, x0[3] + reach) - X[1:, 3]
+        ubx[iu + 5] = np.maximum(lim.v_max, x0[3] - reach) - X[1:, 3]
         try:
             sol = self.qp(h=H, g=g, a=Aeq, lba=beq, uba=beq, lbx=lbx, ubx=ubx)
         except RuntimeError:
