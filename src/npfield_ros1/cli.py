@@ -361,7 +361,8 @@ def build_parser() -> argparse.ArgumentParser:
     bc.add_argument("--planners", nargs="+", default=DEFAULT_PLANNERS)
     bc.add_argument("--out", required=True, help="results directory (runs already there are kept)")
     bc.add_argument("--perception", default="tracker", choices=["tracker", "truth"])
-    bc.add_argument("--latency", default="measured", choices=["measured", "ignore"])
+    bc.add_argument("--latency", default="measured",
+                    help="measured (each command delayed by its compute time), ignore, or a fixed delay in s (0.05)")
     bc.add_argument("--jobs", type=int, default=0, help="worker processes (0: one per core)")
     bc.add_argument("--threads", type=int, default=0, help="threads per planner (0: cores / jobs)")
     bc.add_argument("--goal-xy-tolerance", type=float, default=0.2)

@@ -28,6 +28,7 @@ from npfield_ros1.bench.scenes import Scene, scene_map
 from npfield_ros1.config import ConfigError, read_yaml
 from npfield_ros1.planners import create_planner, known_planners
 from npfield_ros1.resources import config_file
+from npfield_ros1.sim.closed_loop import command_delay
 
 FOOTPRINT = [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]  # the Husky, arm folded (footprints.yaml)
 
@@ -36,7 +37,7 @@ FOOTPRINT = [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]  # the Husk
 class BenchConfig:
     planners_file: str = ""  # planners YAML (empty: the package's config/planners.yaml)
     perception: str = "tracker"  # tracker: the package's tracker on the simulated laser; truth: true states
-    latency: str = "measured"  # measured: compute time delays commands; ignore: it does not
+    latency: str = "measured"  # measured: compute time delays commands; ignore: it does not; "0.05": that many s
     jobs: int = 0  # worker processes (0: one per core)
     threads: int = 0  # intra-op threads per planner (0: cores / jobs, at least 1)
     goal_xy_tolerance: float = 0.2  # m (Husky's move_base xy_goal_tolerance)
@@ -47,8 +48,7 @@ class BenchConfig:
     def __post_init__(self):
         if self.perception not in ("tracker", "truth"):
             raise ConfigError("--perception must be tracker or truth, got %r" % self.perception)
-        if self.latency not in ("measured", "ignore"):
-            raise ConfigError("--latency must be measured or ignore, got %r" % self.latency)
+        command_delay(self.latency, "--latency")
         if self.jobs < 0 or self.threads < 0:
             raise ConfigError("--jobs and --threads must be >= 0")
 

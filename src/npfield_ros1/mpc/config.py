@@ -59,7 +59,9 @@ class MPCConfig:
     # as the new plan would (0: re-decide every cycle, which dithers from side to side)
     evade_commit: float = 1.0
     detour_offset: float = 1.0  # m: lateral shift of the reference tried when a walker blocks the plan
-    detour_iterations: int = 5  # SQP steps for a detour candidate (it starts far from the warm start)
+    # SQP steps for each detour candidate: 2, not 5, because an unsafe cycle solves two
+    # and the time they take delays the very command that must evade
+    detour_iterations: int = 2
     detour_release: float = 3.0  # m: a chosen detour side is kept until no obstacle is this close ahead
 
     def __post_init__(self):

@@ -148,11 +148,13 @@ class NPFieldMPC:
         t_solve = time.perf_counter()
         fallback = None
         verdict = None
+        t_detour = 0.0
         known = {}  # candidates already rolled out and checked this cycle: name -> (X, verdict)
         if status == "solver_failed" or not np.all(np.isfinite(U)):
             fallback = "solver_failed"
         else:
             verdict = self.safety.check(X, obstacles)
+            t_detour = time.perf_counter()
             if not verdict.safe and verdict.wall_clear and c.detour_offset > 0:
                 # Blocked by a moving obstacle: a local cost cannot pick a side when the
                 # walker comes head-on, so try the reference shifted to either side.
@@ -170,6 +172,7 @@ class NPFieldMPC:
                         status = "ok:detour_%s" % side
                         self.detour = (side, sign)
                         break
+            t_detour = time.perf_counter() - t_detour
             if not verdict.safe:
                 fallback = "unsafe_plan"
             elif self.evading_since is not None and t - self.evading_since < c.evade_commit:
@@ -186,12 +189,14 @@ class NPFieldMPC:
         self.stuck_since = (self.stuck_since if self.stuck_since is not None else t) if blocked else None
         u0 = U[0].copy()
         limits = None
+        t_fb = time.perf_counter()
         plan = ExecutedPlan(U, n, t)  # what the next cycle continues from
         if fallback is not None:
             fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref, path, known)
             U, X, u0, limits, plan, status, verdict = fb.U, fb.X, fb.u0, fb.limits, fb.plan, fb.status, fb.verdict
             # info describes the plan executed, not the optimised one it replaced.
             vals = self.sqp.potential_values(ctx, X, window)
+        t_fb = time.perf_counter() - t_fb
         if plan is not None:  # a continued plan keeps its controls and start time
             self.plan = plan
         if ":evade_" in status:
@@ -204,6 +209,7 @@ class NPFieldMPC:
             "status": status, "iterations": iters, "ok": fallback is None,
             "time_crop": t_crop - t_start, "time_encode": t_enc - t_crop, "time_solve": t_solve - t_enc,
             "time_check": t_end - t_solve,  # safety check, detour candidates and fallbacks
+            "time_detour": t_detour, "time_fallback": t_fb,
             "time_total": t_end - t_start, "safe": verdict.safe, "wall_clear": verdict.wall_clear,
             "min_obstacle_distance": verdict.min_obstacle_distance, "limits": limits,
             "potential": vals.tolist(), "reference": ref, "window_origin": window.origin.tolist(),

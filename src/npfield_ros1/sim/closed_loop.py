@@ -6,7 +6,9 @@ at every 20 ms physics step.
 Compute time counts (``latency="measured"``): a command computed in c seconds takes
 effect c seconds later (at the first physics step after it is ready; the previous
 command holds meanwhile), and a cycle that overruns the control period delays the next
-one. ``latency="ignore"`` applies every command at the instant the planner was called.
+one. ``latency="ignore"`` applies every command at the instant the planner was called;
+a number of seconds (``latency="0.05"``) delays every command by that much instead of
+its compute time: the delay of a real robot, without the machine's load in the result.
 
 A contact is any overlap of the exact footprint polygon with an occupied cell's square
 (unknown counts as occupied), with the outside of the map, or with a walker's box.
@@ -28,11 +30,27 @@ from npfield_ros1.potential import StaticContact
 from npfield_ros1.sim.perception import TruthPerception
 
 
+def command_delay(latency: str, what: str = "latency") -> Optional[float]:
+    """The fixed delay [s] of every command under ``latency`` (0 for ignore), or None
+    for measured (each command's own compute time)."""
+    if latency == "measured":
+        return None
+    if latency == "ignore":
+        return 0.0
+    try:
+        d = float(latency)
+    except (TypeError, ValueError):
+        d = float("nan")
+    if not (math.isfinite(d) and 0.0 <= d <= 1.0):
+        raise ConfigError("%s must be measured, ignore or a delay in seconds within [0, 1], got %r" % (what, latency))
+    return d
+
+
 @dataclass
 class EpisodeConfig:
     control_period: float = 0.1  # s, move_base's controller_frequency 10 Hz
     physics_rate: float = 50.0  # Hz, the base controller's loop (husky_velocity_controller)
-    latency: str = "measured"  # measured: compute time delays commands; ignore: commands act at once
+    latency: str = "measured"  # measured: compute time delays commands; ignore: commands act at once; "0.05": that many s
     max_time: float = 60.0  # s before a time-out
     goal_xy_tolerance: float = 0.2  # m, Husky's move_base xy_goal_tolerance
     goal_yaw_tolerance: Optional[float] = 0.3  # rad; None: position only
@@ -43,8 +61,7 @@ class EpisodeConfig:
     base: HuskyShimConfig = field(default_factory=HuskyShimConfig)  # the limits the base enforces
 
     def __post_init__(self):
-        if self.latency not in ("measured", "ignore"):
-            raise ConfigError("episode.latency must be measured or ignore, got %r" % self.latency)
+        command_delay(self.latency, "episode.latency")
         if not (self.control_period > 0 and self.physics_rate > 0 and self.max_time > 0):
             raise ConfigError("episode: control_period, physics_rate and max_time must be positive")
         if not self.goal_xy_tolerance > 0 or (self.goal_yaw_tolerance is not None and not self.goal_yaw_tolerance > 0):
@@ -115,6 +132,7 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
         local_planner.set_plan(global_path)
     dt_p = 1.0 / cfg.physics_rate
     ticks_per_call = max(1, int(round(cfg.control_period / dt_p)))
+    fixed_delay = command_delay(cfg.latency)
     x, y, th = (float(v) for v in start[:3])
     v = w = 0.0
     traj, lat, statuses = [], [], []
@@ -162,7 +180,7 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
                 break
             traj.append([t, x, y, th, v, w])
             hist.append((t, x, y))
-            delay = int(math.ceil(c / dt_p - 1e-9)) if cfg.latency == "measured" else 0
+            delay = int(math.ceil((c if fixed_delay is None else fixed_delay) / dt_p - 1e-9))
             pending.append((k + delay, float(cmd.v), float(cmd.w)))
             next_call = k + max(ticks_per_call, delay)
         else:

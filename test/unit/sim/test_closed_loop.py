@@ -2,7 +2,9 @@
 commands, goal and time-out outcomes."""
 
 import numpy as np
+import pytest
 
+from npfield_ros1.config import ConfigError
 from npfield_ros1.geometry import MovingObstacle
 from npfield_ros1.maps import GridMap
 from npfield_ros1.planners.base import LocalPlanner, VelocityCommand
@@ -80,6 +82,26 @@ def test_late_command_takes_effect_late():
     assert r_now.path_length > r_late.path_length + 0.1
     # Overrunning cycles: 0.26 s apart instead of 0.1 s.
     assert np.allclose(np.diff(p_late.calls), 0.26)
+
+
+def test_fixed_delay_holds_every_command_that_long_whatever_the_compute_time():
+    path = np.array([[1.0, 3.0], [9.0, 3.0]])
+    cfg = EpisodeConfig(max_time=1.0, latency="0.05")
+    p = ConstantCommand(0.5)
+    r = simulate(p, _open(), (1.0, 3.0, 0.0), (9.0, 3.0), [], FOLDED, path, cfg, clock=FakeClock(0.25))
+    # The 0.25 s compute time does not count: calls stay 0.1 s apart ...
+    assert np.allclose(np.diff(p.calls), 0.1)
+    # ... and the first command acts after 0.05 s, so the robot has moved by the second
+    # call, but less than without any delay.
+    r_now = simulate(ConstantCommand(0.5), _open(), (1.0, 3.0, 0.0), (9.0, 3.0), [], FOLDED, path,
+                     EpisodeConfig(max_time=1.0, latency="ignore"))
+    assert 1.0 < r.trajectory[1, 1] < r_now.trajectory[1, 1]
+
+
+@pytest.mark.parametrize("bad", ["sometimes", "-0.1", "2", "nan", ""])
+def test_bad_latency_is_refused_by_name(bad):
+    with pytest.raises(ConfigError, match="episode.latency"):
+        EpisodeConfig(latency=bad)
 
 
 def test_goal_needs_position_and_heading():
