@@ -58,6 +58,9 @@ class MPCConfig:
     # s an evasion goes on while it checks safe and keeps at least as far from the walkers
     # as the new plan would (0: re-decide every cycle, which dithers from side to side)
     evade_commit: float = 1.0
+    # m of tracked clearance an escape under way may give up to a new one when no
+    # candidate checks safe (0: the best each cycle, which alternates turning left and right)
+    evade_hold: float = 0.1
     detour_offset: float = 1.0  # m: lateral shift of the reference tried when a walker blocks the plan
     # SQP steps for each detour candidate: 2, not 5, because an unsafe cycle solves two
     # and the time they take delays the very command that must evade
@@ -74,7 +77,7 @@ class MPCConfig:
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
                self.walker_clearance, self.walker_range, self.still_speed, self.align_angle, self.corner_angle,
                self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance, self.follow_lookahead,
-               self.evade_commit) < 0 \
+               self.evade_commit, self.evade_hold) < 0 \
                 or self.check_substeps < 1 or not self.corner_yaw_rate > 0 or not self.back_off_speed > 0:
             raise ConfigError("mpc: the margins, walker terms, corner terms and evade_reverse_speed must be >= 0, "
                               "check_substeps >= 1, corner_yaw_rate and back_off_speed > 0")

@@ -269,7 +269,8 @@ class NPFieldMPC:
         candidates.append(("braking", Ub, 0, 0.0, None, ExecutedPlan(Ub, 0, t)))
         evasions = [("evade_" + name, Ue, k, 0.0, self.escape, ExecutedPlan(Ue, k, t, self.escape))
                     for name, Ue, k in ex.evasions(self.escape)]
-        chosen, best_key, safe_escapes = None, None, []
+        chosen, best_key, safe_escapes, held = None, None, [], None
+        escaping = self.plan is not None and self.plan.limits is self.escape
         for cand in candidates + evasions:
             name, Uc, n_plan, shift, lim, _ = cand
             if known and name in known:
@@ -291,8 +292,15 @@ class NPFieldMPC:
                    if v.wall_clear else (0, braking, v.first_obstacle, v.min_obstacle_distance))
             if best_key is None or key > best_key:
                 best_key, best = key, (cand, Xc, v)
+            if escaping and name == "shifted_previous" and v.wall_clear:
+                held = (key, (cand, Xc, v))
         if chosen is None and safe_escapes:  # the escape that keeps farthest from the walkers
             chosen = max(safe_escapes, key=lambda e: e[:2])[2:]
+        if chosen is None and held is not None and held[0][:2] == best_key[:2] \
+                and held[0][2] >= best_key[2] - c.evade_hold:
+            # None checks safe: the escape under way goes on unless another keeps clearly
+            # farther from the walkers; a new pick each cycle (left, then right) cancels out.
+            chosen = held[1]
         if chosen is None:
             chosen = best
         (name, Uc, n_plan, shift, lim, new_plan), Xc, v = chosen

@@ -144,10 +144,12 @@ class SimWorld:
             th1 = th + w * dt
             nxt = (x + v / w * (math.sin(th1) - math.sin(th)), y - v / w * (math.cos(th1) - math.cos(th)), th1)
         nxt = (nxt[0], nxt[1], math.atan2(math.sin(nxt[2]), math.cos(nxt[2])))
-        hits_wall = self._static_sdf(nxt) <= 0
+        sdf_next = self._static_sdf(nxt)
+        hits_wall = sdf_next <= 0
         if hits_wall:
             # The wall stops the base: no motion into it, the wheels spin (odometry keeps counting).
             nxt = self.pose
+            sdf_next = None  # the pose stays: its own value is needed
         self.pose = nxt
         self.v, self.w = (0.0, 0.0) if hits_wall else (v, w)
         n = self.cfg.odometry
@@ -159,7 +161,7 @@ class SimWorld:
                      math.atan2(math.sin(oth + self.w_odom * dt), math.cos(oth + self.w_odom * dt)))
         self.map_to_odom = compose(self.pose, inverse(self.odom))
         self.t += dt
-        self.clearance = self._clearance()
+        self.clearance = self._clearance(sdf_next)
         touching = hits_wall or self.clearance <= 0.0
         if touching and not self.collided:
             self.collisions += 1
@@ -180,9 +182,11 @@ class SimWorld:
         local = (pose[0] - self.grid.origin[0], pose[1] - self.grid.origin[1], pose[2])
         return float(min_sdf_under_footprint(self.sdf, self.grid.resolution, self.footprint, [local])[0])
 
-    def _clearance(self) -> float:
-        """Footprint to the nearest walker or occupied cell [m] (0: touching)."""
-        static = max(0.0, self._static_sdf(self.pose) * self.grid.resolution)
+    def _clearance(self, sdf_here: Optional[float] = None) -> float:
+        """Footprint to the nearest walker or occupied cell [m] (0: touching); ``sdf_here``:
+        the footprint's static SDF at the pose, when the step computed it already."""
+        sdf = self._static_sdf(self.pose) if sdf_here is None else sdf_here
+        static = max(0.0, sdf * self.grid.resolution)
         robot = transform_points(self.footprint, self.pose)
         # obstacles() already places the walkers at self.t: their t = 0.
         return min(static, float(self.obstacles().footprint_distances(robot[None], [0.0])[0]))

@@ -183,3 +183,38 @@ def test_an_evasion_goes_on_rather_than_turning_back_into_the_walkers_way(mpc):
     finally:
         mpc.cfg.evade_commit = saved
         mpc.reset()
+
+
+def _unsafe_escape_cycles(mpc, hold, cycles=12):
+    """Names of the executed plans, cycle by cycle, when a 1.36 m/s walker comes at the
+    robot's side from 2.3 m away, too fast for any escape to check safe."""
+    saved = mpc.cfg.evade_hold
+    mpc.cfg.evade_hold = hold
+    grid = GridMap(np.zeros((80, 100), np.int8), 0.1)
+    x = np.array([5.62, 5.65, -2.40, 0.35])
+    path = np.array([[5.62, 5.65], [2.0, 2.4]])
+    vx, vy = 1.36 * math.cos(0.25), 1.36 * math.sin(0.25)
+    mpc.reset()
+    names = []
+    try:
+        for k in range(cycles):
+            t = 0.1 * k
+            walker = ObstacleSet([MovingObstacle(3.40 + vx * t, 5.08 + vy * t, 0.25, vx, vy)])
+            u, _, info = mpc.step(x, path, grid, walker, t=t)
+            names.append(info["status"])
+            lim = info["limits"] or mpc.cfg.limits
+            x = mpc.exec.segment(x, u[0], u[1], 0.1, lim.v_min, lim.v_max)
+    finally:
+        mpc.cfg.evade_hold = saved
+        mpc.reset()
+    return names
+
+
+def test_an_escape_that_cannot_check_safe_goes_on_rather_than_being_picked_anew(mpc):
+    held = _unsafe_escape_cycles(mpc, mpc.cfg.evade_hold)
+    first = next(k for k, s in enumerate(held) if ":evade_" in s)
+    assert all(s.startswith("unsafe_plan:") for s in held[first:]), held  # nothing checks safe
+    assert [s.split(":")[-1] for s in held[first + 1:]].count("shifted_previous") >= 8, held
+    # Re-deciding every cycle (hold 0): a fresh escape most cycles, a restarted plan each time.
+    fresh = _unsafe_escape_cycles(mpc, 0.0)
+    assert sum(":evade_" in s for s in fresh[first + 1:]) >= 5, fresh
