@@ -98,9 +98,9 @@ def transform_points(points_base: np.ndarray, pose) -> np.ndarray:
     if poses.ndim > 1:
         x, y, th = (poses[..., i, None] for i in range(3))  # (..., 1)
         c, s = np.cos(th), np.sin(th)
-        return np.stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]], axis=-1)
-    x, y, th = poses
-    c, s = math.cos(th), math.sin(th)
+    else:  # one pose: plain floats, the common call and the cheaper one
+        x, y, th = poses
+        c, s = math.cos(th), math.sin(th)
     return np.stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]], axis=-1)
 
 

@@ -149,7 +149,6 @@ class SimWorld:
         if hits_wall:
             # The wall stops the base: no motion into it, the wheels spin (odometry keeps counting).
             nxt = self.pose
-            sdf_next = None  # the pose stays: its own value is needed
         self.pose = nxt
         self.v, self.w = (0.0, 0.0) if hits_wall else (v, w)
         n = self.cfg.odometry
@@ -161,7 +160,7 @@ class SimWorld:
                      math.atan2(math.sin(oth + self.w_odom * dt), math.cos(oth + self.w_odom * dt)))
         self.map_to_odom = compose(self.pose, inverse(self.odom))
         self.t += dt
-        self.clearance = self._clearance(sdf_next)
+        self.clearance = self._clearance(None if hits_wall else sdf_next)  # a stopped base stays where it was
         touching = hits_wall or self.clearance <= 0.0
         if touching and not self.collided:
             self.collisions += 1
