@@ -74,6 +74,11 @@ class PotentialModel(nn.Module):
             enc["sdf"] = sdf
         return enc
 
+    def query_stage(self, enc, poses, obstacle=None):
+        """poses (B, H, 3), pose k at step k -> (B, H): what an MPC stage reads. Here the
+        diagonal of ``query``; a model whose steps can be evaluated apart overrides it."""
+        return torch.diagonal(self.query(enc, poses, obstacle), dim1=1, dim2=2)
+
     def probe(self, enc, poses):
         """(B, Q, 3) poses -> (B, Q, K * (C [+ 1])) features under the footprint."""
         return probe_features(enc, poses, self.probe_mat, self.window)

@@ -72,6 +72,25 @@ class ParallelHeads(nn.Module):
         th = tz * dh.unsqueeze(2)
         return (h * self.w2).sum(-1) + self.b2, (th * self.w2).sum(-1)
 
+    # Stage evaluation (an MPC stage reads pose k at step k only): row k of the input goes
+    # through head k alone, 1/H of the work of every head on every row.
+    def _pre_diagonal(self, x, extra):  # (B, H, n_in), (B, H) or None -> (B, H, hidden)
+        z = (x.transpose(0, 1) @ self.w1).transpose(0, 1) + self.b1  # head k's first layer on row k
+        return z if extra is None else z + extra[..., None] * self.w_speed
+
+    def diagonal(self, x, extra=None):  # (B, H, n_in) [, (B, H)] -> (B, H)
+        h = torch.nn.functional.gelu(self._pre_diagonal(x, extra))
+        return (h * self.w2).sum(-1) + self.b2
+
+    def diagonal_dual(self, v, t, extra=None):  # (B, H, n_in), (B, H, 3, n_in) [, dual (B, H), (B, H, 3)] -> (B, H), (B, H, 3)
+        h, dh = gelu_and_grad(self._pre_diagonal(v, None if extra is None else extra[0]))  # (B, H, hidden)
+        b, n, _, n_in = t.shape
+        tz = (t.permute(1, 0, 2, 3).reshape(n, b * 3, n_in) @ self.w1).reshape(n, b, 3, -1).transpose(0, 1)  # (B, H, 3, hidden)
+        if extra is not None:
+            tz = tz + extra[1][..., None] * self.w_speed[:, None, :]
+        th = tz * dh.unsqueeze(2)
+        return (h * self.w2).sum(-1) + self.b2, (th * self.w2[:, None, :]).sum(-1)
+
 
 class DynamicMLP(PotentialModel):
     variant = "dynamic_mlp"
@@ -116,9 +135,8 @@ class DynamicMLP(PotentialModel):
         return torch.cat([self.probe(enc, poses), pose_features(poses, self.window, self.cfg.encoder.fourier),
                           relative_features(poses, obstacle)], -1)
 
-    def query(self, enc, poses, obstacle):
-        """poses (B, Q, 3), obstacle (B, 3|4) state at k = 0 (x, y, heading[, speed]) ->
-        (B, Q, H) potentials."""
+    def _trunk(self, enc, poses, obstacle):
+        """The shared trunk: (B, Q, hidden) features and the speed offsets (B, Q, H) or None."""
         term, w, rest = self._first_layer(enc, obstacle)
         h = term + self._pose_inputs(enc, poses, obstacle) @ w  # (B, Q, hidden)
         off = None
@@ -127,10 +145,10 @@ class DynamicMLP(PotentialModel):
             h = h + self._trunk_speed(off)
         for m in rest:
             h = m(h)
-        return torch.sigmoid(self.heads(h, off))  # (B, Q, H)
+        return h, off
 
-    def query_jacobian(self, enc, poses, obstacle):
-        """:meth:`query` and its exact Jacobian by forward mode: (B, Q, H), (B, Q, H, 3)."""
+    def _trunk_dual(self, enc, poses, obstacle):
+        """:meth:`_trunk` as duals: (B, Q, hidden), (B, Q, 3, hidden), offsets dual or None."""
         term, w, rest = self._first_layer(enc, obstacle)
         v, t = cat_duals([
             probe_features_dual(enc, poses, self.probe_mat, self.window),
@@ -142,7 +160,33 @@ class DynamicMLP(PotentialModel):
         if self.cfg.speed_input:
             off = speed_offsets_dual(poses, obstacle, self._times, self.cfg.speed_ref)  # (B, Q, H), (B, Q, 3, H)
             v, t = v + self._trunk_speed(off[0]), t + self._trunk_speed(off[1])
-        return sigmoid_dual(*self.heads.dual(*sequential_dual(rest, v, t), extra=off))
+        v, t = sequential_dual(rest, v, t)
+        return v, t, off
+
+    def query(self, enc, poses, obstacle):
+        """poses (B, Q, 3), obstacle (B, 3|4) state at k = 0 (x, y, heading[, speed]) ->
+        (B, Q, H) potentials."""
+        h, off = self._trunk(enc, poses, obstacle)
+        return torch.sigmoid(self.heads(h, off))  # (B, Q, H)
+
+    def query_jacobian(self, enc, poses, obstacle):
+        """:meth:`query` and its exact Jacobian by forward mode: (B, Q, H), (B, Q, H, 3)."""
+        v, t, off = self._trunk_dual(enc, poses, obstacle)
+        return sigmoid_dual(*self.heads.dual(v, t, extra=off))
+
+    def query_stage(self, enc, poses, obstacle):
+        """poses (B, H, 3), pose k at step k -> (B, H): the diagonal of :meth:`query`."""
+        h, off = self._trunk(enc, poses, obstacle)
+        return torch.sigmoid(self.heads.diagonal(h, None if off is None else torch.diagonal(off, dim1=1, dim2=2)))
+
+    def query_stage_jacobian(self, enc, poses, obstacle):
+        """:meth:`query_stage` and its Jacobian: (B, H), (B, H, 3)."""
+        v, t, off = self._trunk_dual(enc, poses, obstacle)
+        if off is not None:  # step k's offset of pose k: (B, H) and its tangent (B, H, 3)
+            off = (torch.diagonal(off[0], dim1=1, dim2=2), torch.diagonal(off[1], dim1=1, dim2=3).transpose(1, 2))
+        y, ty = self.heads.diagonal_dual(v, t, extra=off)  # (B, H), (B, H, 3) logits
+        y = torch.sigmoid(y)
+        return y, ty * (y * (1.0 - y))[..., None]
 
 
 def relative_features(poses, obstacle):

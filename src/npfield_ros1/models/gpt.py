@@ -62,6 +62,19 @@ class Block(nn.Module):
         x = x + self.proj(y.transpose(1, 2).reshape(b, t, d))
         return x + self.mlp(self.ln2(x))
 
+    def forward_at(self, x, rows):  # (N, T, d), (N,) -> (N, d)
+        """The block's output at one row of each sequence (row ``rows[n]`` of sequence n):
+        keys and values of every row, but the query, projection and MLP of that row only."""
+        n, t, d = x.shape
+        q, k, v = self.qkv(self.ln1(x)).split(d, dim=2)  # (N, T, d)
+        pick = torch.arange(n, device=x.device)
+        q = q[pick, rows][:, None]  # (N, 1, d)
+        q, k, v = (z.reshape(n, -1, self.n_head, d // self.n_head).transpose(1, 2) for z in (q, k, v))  # (N, nh, T|1, hd)
+        causal = torch.arange(t, device=x.device)[None, :] <= rows[:, None]  # (N, T): what that row sees
+        y = F.scaled_dot_product_attention(q, k, v, attn_mask=causal[:, None, None, :])  # (N, nh, 1, hd)
+        xr = x[pick, rows] + self.proj(y.reshape(n, d))
+        return xr + self.mlp(self.ln2(xr))
+
 
 def _fusion_input(x, y, s, c, ob):
     """Fusion token input (B, Q, 12): robot (x, y, sin, cos), obstacle features (4), their
@@ -142,8 +155,8 @@ class GPT(PotentialModel):
             feats += [torch.sin(v * math.pi * 2 ** k), torch.cos(v * math.pi * 2 ** k)]
         return torch.cat(feats, -1)
 
-    def query(self, enc, poses, obstacle):
-        """poses (B, Q, 3), obstacle (B, 3) at k = 0 -> (B, Q, H) potentials."""
+    def _sequence(self, enc, poses, obstacle):
+        """poses (B, Q, 3), obstacle (B, 3|4) at k = 0 -> the input sequences (B * Q, 11 + H, d)."""
         b, q, _ = poses.shape
         scale = 2.0 / self.window
         ob = obstacle_features(obstacle[:, :3], self.window)[:, None, :].expand(b, q, 4)  # (B, Q, 4)
@@ -164,12 +177,28 @@ class GPT(PotentialModel):
         ctx = torch.stack(tokens, dim=2)  # (B, Q, 11, d)
         qv = self.queries[None, None].expand(b, q, -1, -1)  # (B, Q, H, d)
         h = torch.cat([ctx, qv], dim=2) + self.pos  # (B, Q, 11 + H, d)
-        h = h.reshape(b * q, h.shape[2], -1)
+        return h.reshape(b * q, h.shape[2], -1)
+
+    def query(self, enc, poses, obstacle):
+        """poses (B, Q, 3), obstacle (B, 3) at k = 0 -> (B, Q, H) potentials."""
+        b, q, _ = poses.shape
+        h = self._sequence(enc, poses, obstacle)  # (B * Q, T, d)
         for blk in self.blocks:
             h = blk(h)
         h = self.ln_f(h)
         self._last_ctx = h[:, N_CONTEXT - 1].reshape(b, q, -1)  # hidden at the last context token
         return torch.sigmoid(self.head(h[:, N_CONTEXT:]).reshape(b, q, -1))  # (B, Q, H)
+
+    def query_stage(self, enc, poses, obstacle):
+        """poses (B, H, 3), pose k at step k -> (B, H): the diagonal of :meth:`query`, with
+        the last block evaluated at the one query row read (step k of pose k)."""
+        b, n, _ = poses.shape
+        h = self._sequence(enc, poses, obstacle)  # (B * H, T, d)
+        for blk in self.blocks[:-1]:
+            h = blk(h)
+        rows = N_CONTEXT + torch.arange(n, device=h.device).repeat(b)  # (B * H,)
+        h = self.ln_f(self.blocks[-1].forward_at(h, rows))  # (B * H, d)
+        return torch.sigmoid(self.head(h)).reshape(b, n)
 
     def _speed_inputs(self, poses, obstacle, dual: bool = False):
         """The fusion token's speed inputs (B, Q, 1 + H): (v - v_ref), then the speed offsets

@@ -171,16 +171,25 @@ class PotentialContext:
             raise ModelError("pose %s lies outside the %.1f m window [0, %.1f]^2" % (bad.tolist(), w, w))
         return torch.as_tensor(a, dtype=torch.float32, device=self.owner.device)
 
-    def _all_steps(self, p: torch.Tensor, forward_jacobian: bool = False):
+    def _all_steps(self, p: torch.Tensor, forward_jacobian: bool = False, stage: bool = False):
         """(N, 3) -> (N, H) summed over obstacle contexts [and the (N, H, 3) Jacobian, by
-        the model's forward mode]."""
+        the model's forward mode]; with ``stage`` (N = H) pose k at step k only: (H,) [, (H, 3)]."""
+        m = self.owner.model
+        if not m.dynamic:
+            return self._static_steps(p, forward_jacobian)
+        if stage:
+            call = m.query_stage_jacobian if forward_jacobian else m.query_stage
+        else:
+            call = m.query_jacobian if forward_jacobian else m.query
+        n_obs = self.states.shape[0]
+        enc = {k: v.expand(n_obs, *v.shape[1:]) for k, v in self.enc.items()}
+        out = call(enc, p[None].expand(n_obs, -1, -1), self.states)  # (M, N, H) [, (M, N, H, 3)]; stage: (M, H) [, (M, H, 3)]
+        return tuple(o.sum(0) for o in out) if forward_jacobian else out.sum(0)
+
+    def _static_steps(self, p: torch.Tensor, forward_jacobian: bool = False):
+        """StaticMLP: frame k for every pose, (N, H) [and (N, H, 3)]."""
         m = self.owner.model
         call = m.query_jacobian if forward_jacobian else m.query
-        if m.dynamic:
-            n_obs = self.states.shape[0]
-            enc = {k: v.expand(n_obs, *v.shape[1:]) for k, v in self.enc.items()}
-            out = call(enc, p[None].expand(n_obs, -1, -1), self.states)  # (M, N, H) [, (M, N, H, 3)]
-            return tuple(o.sum(0) for o in out) if forward_jacobian else out.sum(0)
         out = call(self.enc, p[None].expand(self.horizon, -1, -1))  # (H, N, 1): frame k for every pose
         if forward_jacobian:
             return out[0][..., 0].T, out[1][:, :, 0].transpose(0, 1)  # (N, H), (N, H, 3)
@@ -208,20 +217,17 @@ class PotentialContext:
                     return m.query(self.enc, p[:, None, :])[:, 0, 0].double().cpu().numpy()
                 y, g = m.query_jacobian(self.enc, p[:, None, :])  # frame k with pose k: (H, 1, 1), (H, 1, 1, 3)
             return y[:, 0, 0].double().cpu().numpy(), g[:, 0, 0].double().cpu().numpy()
-        if m.stage_jacobian == "forward":
+        if m.stage_jacobian == "forward" or not jacobian:
             with torch.no_grad():
                 if not jacobian:
-                    return torch.diagonal(self._all_steps(p)).double().cpu().numpy()
-                y, g = self._all_steps(p, forward_jacobian=True)  # (H, H), (H, H, 3)
-            k = torch.arange(h)
-            return y[k, k].double().cpu().numpy(), g[k, k].double().cpu().numpy()
-        # One output per pose (the diagonal), so one reverse pass gives the whole Jacobian:
-        # for the GPT faster than its forward mode, which pushes three tangents through
-        # every token of every pose (README, inference).
-        p = p.clone().requires_grad_(jacobian)
-        with torch.set_grad_enabled(jacobian):
-            vals = torch.diagonal(self._all_steps(p))  # (H,)
-            if not jacobian:
-                return vals.double().cpu().numpy()
+                    return self._all_steps(p, stage=True).double().cpu().numpy()
+                y, g = self._all_steps(p, forward_jacobian=True, stage=True)  # (H,), (H, 3)
+            return y.double().cpu().numpy(), g.double().cpu().numpy()
+        # One output per pose, so one reverse pass gives the whole Jacobian: for the GPT
+        # faster than its forward mode, which pushes three tangents through every token of
+        # every pose (README, inference).
+        p = p.clone().requires_grad_(True)
+        with torch.enable_grad():
+            vals = self._all_steps(p, stage=True)  # (H,)
             (g,) = torch.autograd.grad(vals.sum(), p)
         return vals.detach().double().cpu().numpy(), g.double().cpu().numpy()

@@ -134,6 +134,41 @@ def test_query_jacobian_equals_autograd(variant, legacy):
     assert ref.abs().max() > 1e-4  # a Jacobian that is not trivially zero
 
 
+
+@pytest.mark.parametrize("variant", ["dynamic_mlp", "gpt"])
+@pytest.mark.parametrize("speed", [False, True])
+def test_query_stage_is_the_diagonal(variant, speed):
+    """query_stage (pose k at step k: DynamicMLP runs head k alone on pose k) and its
+    forward-mode Jacobian equal the diagonal of query and query_jacobian, in float64."""
+    from npfield_ros1.config import from_dict
+    from npfield_ros1.models import VARIANTS as REG
+
+    torch.manual_seed(1)
+    m = build_model(variant, from_dict(REG[variant][1], dict(TINY[variant], speed_input=speed)))
+    with torch.no_grad():
+        for name, p in m.named_parameters():
+            if "speed" in name:
+                p.normal_(0.0, 0.5)
+    grid = torch.zeros(3, 50, 50, dtype=torch.int8)
+    grid[:, 10:20, 5:8] = 100
+    with torch.no_grad():
+        enc = {k: v.double() for k, v in m.encode(grid, torch.ones(3, 50, 50)).items()}
+    m = m.double()
+    h = m.cfg.horizon
+    poses = torch.rand(3, h, 3, dtype=torch.float64) * torch.tensor([5.0, 5.0, 6.0]) - torch.tensor([0.0, 0.0, 3.0])
+    obs = torch.tensor([[1.0, 2.0, 0.3, 1.2], [3.0, 4.0, -2.0, 0.0], [4.0, 1.0, 2.0, 0.8]], dtype=torch.float64)
+    k = torch.arange(h)
+    with torch.no_grad():
+        full = m.query(enc, poses, obs)  # (3, H, H)
+        torch.testing.assert_close(m.query_stage(enc, poses, obs), full[:, k, k], rtol=0, atol=1e-12)
+        if hasattr(m, "query_stage_jacobian"):
+            y, jac = m.query_jacobian(enc, poses, obs)  # (3, H, H), (3, H, H, 3)
+            ys, js = m.query_stage_jacobian(enc, poses, obs)
+            torch.testing.assert_close(ys, y[:, k, k], rtol=0, atol=1e-12)
+            torch.testing.assert_close(js, jac[:, k, k], rtol=0, atol=1e-12)
+            assert js.abs().max() > 1e-4
+
+
 def test_multiple_obstacles_sum_over_nearest(trained):
     npf = NeuralPotential.load(trained["dynamic_mlp"], threads=1, max_obstacles=2)
     grid = np.zeros((50, 50), np.int8)
