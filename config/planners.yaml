@@ -25,7 +25,7 @@ npfield_ros1/NPFieldDynamicMLP: &npfield
     w_obstacle: 4.0
     mode: rti
     rti_iterations: 2
-    qp_solver: qrqp
+    qp_solver: daqp
 npfield_ros1/NPFieldStaticMLP: *npfield
 npfield_ros1/NPFieldGPT: *npfield
 

@@ -2,6 +2,8 @@
 
 from dataclasses import dataclass, field
 
+import casadi as ca
+
 from npfield_ros1.config import ConfigError
 from npfield_ros1.geometry.kinematics import DiffDriveLimits
 
@@ -23,7 +25,7 @@ class MPCConfig:
     rti_iterations: int = 2
     max_iterations: int = 15
     tol: float = 1e-3  # step norm for "converged"
-    qp_solver: str = "qrqp"  # a CasADi conic plugin: qrqp, osqp, ...
+    qp_solver: str = "daqp"  # a CasADi conic plugin; daqp: exact and fastest here on the condensed QP (qrqp broke bounds, README)
     window_ahead: float = 1.0  # m the window centre leads the robot
     max_obstacles: int = 3  # M nearest obstacles summed
     wall_margin: float = 0.03  # m the exact footprint keeps from cell squares: a command acts up to a cycle late
@@ -72,6 +74,8 @@ class MPCConfig:
             raise ConfigError("mpc: horizon >= 1 and dt > 0 required")
         if self.mode not in ("rti", "converged"):
             raise ConfigError("mpc.mode must be rti or converged, got %r" % self.mode)
+        if not ca.has_conic(self.qp_solver):
+            raise ConfigError("mpc.qp_solver: CasADi has no QP plugin %r (daqp, qpoases, qrqp, osqp, ...)" % self.qp_solver)
         if min(self.w_pos, self.w_heading, self.w_speed, self.w_a, self.w_w, self.w_obstacle) < 0:
             raise ConfigError("mpc weights must be >= 0")
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,

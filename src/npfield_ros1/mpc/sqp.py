@@ -23,6 +23,10 @@ from npfield_ros1.mpc.config import MPCConfig
 from npfield_ros1.mpc.dynamics import casadi_rk4
 
 
+# Options that keep each CasADi QP plugin from printing every solve.
+QUIET = {"qrqp": {"print_iter": False, "print_header": False}, "qpoases": {"printLevel": "none"}}
+
+
 @dataclass
 class SQPResult:
     """One solve: the optimised plan and how it went."""
@@ -45,10 +49,10 @@ class GaussNewtonSQP:
         fx = self.F(x, u)
         self.lin = ca.Function("lin", [x, u], [fx, ca.jacobian(fx, x), ca.jacobian(fx, u)]).map(n)
         self.sim = self.F.mapaccum("sim", n)  # one call simulates all N stages
-        nv = 6 * n  # w = [u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N]
-        self.nv = nv
-        self.qp = ca.conic("mpc_qp", cfg.qp_solver, {"h": ca.Sparsity.dense(nv, nv), "a": ca.Sparsity.dense(4 * n, nv)},
-                           {"print_iter": False, "print_header": False} if cfg.qp_solver == "qrqp" else {})
+        # The QP in the control deltas alone (the linearised dynamics eliminated): 2N
+        # variables and N speed rows instead of 6N variables and 4N equalities.
+        self.qp = ca.conic("mpc_qp", cfg.qp_solver, {"h": ca.Sparsity.dense(2 * n, 2 * n), "a": ca.Sparsity.dense(n, 2 * n)},
+                           QUIET.get(cfg.qp_solver, {}))
 
     def rollout(self, x0, U):
         """(N+1, 4) states from x0 under controls U (N, 2): the same RK4 as the QP's model."""
@@ -105,13 +109,18 @@ class GaussNewtonSQP:
         c, n = self.cfg, self.cfg.horizon
         fx, A, B = self.lin(X[:-1].T, U.T)
         fx, A, B = np.array(fx), np.array(A), np.array(B)  # (4, N), (4, 4N), (4, 2N)
-        iu, ix = 6 * np.arange(n), 6 * np.arange(n) + 2  # (N,) where u_k and x_{k+1} sit in w
-        H = np.zeros((self.nv, self.nv))
-        g = np.zeros(self.nv)
-        H[iu, iu] = 2 * c.w_a
-        H[iu + 1, iu + 1] = 2 * c.w_w
-        g[iu] = 2 * c.w_a * U[:, 0]
-        g[iu + 1] = 2 * c.w_w * U[:, 1]
+        A = A.reshape(4, n, 4).transpose(1, 0, 2)  # (N, 4, 4): A_k = d f(x_k, u_k) / d x_k
+        B = B.reshape(4, n, 2).transpose(1, 0, 2)  # (N, 4, 2)
+        # Linearised dynamics dx_{k+1} = A_k dx_k + B_k du_k + (f(x_k, u_k) - x_{k+1}), dx_0 = 0,
+        # as dx_{k+1} = S_k du + s_k: (N, 4, 2N) and (N, 4).
+        S = np.zeros((n, 4, 2 * n))
+        s = np.zeros((n, 4))
+        res = fx.T - X[1:]
+        S[0, :, 0:2], s[0] = B[0], res[0]
+        for k in range(1, n):
+            S[k] = A[k] @ S[k - 1]
+            S[k, :, 2 * k:2 * k + 2] = B[k]
+            s[k] = A[k] @ s[k - 1] + res[k]
         e = X[1:] - ref  # (N, 4)
         e[:, 2] = wrap_angle(e[:, 2])
         wt = self.weights()
@@ -119,49 +128,42 @@ class GaussNewtonSQP:
         grad = np.zeros((n, 4))
         grad[:, :3] = jac
         jk = np.maximum(vals, 1e-6)
-        blocks = 2 * c.w_obstacle * grad[:, :, None] * grad[:, None, :] / (4 * jk[:, None, None])  # (N, 4, 4)
-        blocks[:, np.arange(4), np.arange(4)] += 2 * wt
-        rows = ix[:, None] + np.arange(4)  # (N, 4)
-        H[rows[:, :, None], rows[:, None, :]] += blocks
-        g[rows] += 2 * wt * e + c.w_obstacle * grad
+        Hx = 2 * c.w_obstacle * grad[:, :, None] * grad[:, None, :] / (4 * jk[:, None, None])  # (N, 4, 4)
+        Hx[:, np.arange(4), np.arange(4)] += 2 * wt + 1e-6
+        gx = 2 * wt * e + c.w_obstacle * grad  # (N, 4)
         if walkers is not None and len(walkers[1]) and c.w_walker > 0:
             # Gauss-Newton on r = sqrt(w) (R - |p - q|) inside a walker's predicted disc:
             # the model may under-predict a fast walker, the prediction does not.
             pen, unit = self.walker_penetration(X, walkers)
             for k, m in zip(*np.nonzero(pen)):
-                j = 6 * k + 2
                 J = -np.sqrt(c.w_walker) * unit[k, m]  # (2,) d r / d (x, y)
-                H[j:j + 2, j:j + 2] += 2 * np.outer(J, J)
-                g[j:j + 2] += 2 * J * np.sqrt(c.w_walker) * pen[k, m]
-        H[np.arange(self.nv), np.arange(self.nv)] += 1e-6
-        # Linearised dynamics: dx_{k+1} - A_k dx_k - B_k du_k = f(x_k, u_k) - x_{k+1}, dx_0 = 0.
-        Aeq = np.zeros((4 * n, self.nv))
-        r4 = 4 * np.arange(n)[:, None] + np.arange(4)  # (N, 4) rows of stage k's constraints
-        Aeq[r4[:, :, None], rows[:, None, :]] = np.eye(4)
-        Aeq[r4[:, :, None], (iu[:, None] + np.arange(2))[:, None, :]] = -B.reshape(4, n, 2).transpose(1, 0, 2)
-        Aeq[r4[1:, :, None], rows[:-1, None, :]] = -A.reshape(4, n, 4).transpose(1, 0, 2)[1:]
-        beq = (fx.T - X[1:]).ravel()
+                Hx[k, :2, :2] += 2 * np.outer(J, J)
+                gx[k, :2] += 2 * J * np.sqrt(c.w_walker) * pen[k, m]
+        HS = Hx @ S  # (N, 4, 2N)
+        H = np.einsum("kia,kib->ab", S, HS)
+        H[np.arange(0, 2 * n, 2), np.arange(0, 2 * n, 2)] += 2 * c.w_a + 1e-6
+        H[np.arange(1, 2 * n, 2), np.arange(1, 2 * n, 2)] += 2 * c.w_w + 1e-6
+        g = np.einsum("kia,ki->a", S, gx + np.einsum("kij,kj->ki", Hx, s))
+        g[0::2] += 2 * c.w_a * U[:, 0]
+        g[1::2] += 2 * c.w_w * U[:, 1]
         lim = c.limits
-        lbx, ubx = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
-        lbx[iu], ubx[iu] = -lim.a_max - U[:, 0], lim.a_max - U[:, 0]
-        lbx[iu + 1], ubx[iu + 1] = -lim.w_max - U[:, 1], lim.w_max - U[:, 1]
+        lbx = np.ravel(np.column_stack([-lim.a_max - U[:, 0], -lim.w_max - U[:, 1]]))
+        ubx = np.ravel(np.column_stack([lim.a_max - U[:, 0], lim.w_max - U[:, 1]]))
         # A base moving outside the limits (backing away from a walker) gets back inside
         # them at a_max: the speed bounds are what is reachable by each stage.
         reach = lim.a_max * c.dt * np.arange(1, n + 1)
-        lbx[iu + 5] = np.minimum(lim.v_min, x0[3] + reach) - X[1:, 3]
-        ubx[iu + 5] = np.maximum(lim.v_max, x0[3] - reach) - X[1:, 3]
+        lba = np.minimum(lim.v_min, x0[3] + reach) - X[1:, 3] - s[:, 3]
+        uba = np.maximum(lim.v_max, x0[3] - reach) - X[1:, 3] - s[:, 3]
         try:
-            sol = self.qp(h=H, g=g, a=Aeq, lba=beq, uba=beq, lbx=lbx, ubx=ubx)
+            sol = self.qp(h=H, g=g, a=S[:, 3, :], lba=lba, uba=uba, lbx=lbx, ubx=ubx)
         except RuntimeError:
             return None
         if not self.qp.stats().get("success", False):
             return None
-        dw = np.array(sol["x"]).ravel()
-        if not np.all(np.isfinite(dw)):
+        du = np.array(sol["x"]).ravel()
+        if not np.all(np.isfinite(du)):
             return None
-        d = dw.reshape(n, 6)
-        return d[:, :2], d[:, 2:]
-
+        return du.reshape(n, 2), S @ du + s
 
     def solve(self, x0, ref, ctx, window, U, budget=None, walkers=None):
         """SQP from controls ``U``: an :class:`SQPResult`."""

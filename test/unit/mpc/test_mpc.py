@@ -187,6 +187,8 @@ def test_bad_mpc_input(potential):
         NPFieldMPC(MPCConfig(horizon=8), potential, FOLDED)
     with pytest.raises(ConfigError, match="mode"):
         MPCConfig(mode="fast")
+    with pytest.raises(ConfigError, match="qp_solver"):
+        MPCConfig(qp_solver="no_such_solver")
 
 
 def test_walker_term_keeps_the_plan_out_of_a_predicted_walker_whatever_the_model_says(potential):
