@@ -3,11 +3,12 @@
 Problem: x = (x, y, theta, v), u = (a, omega), stages k = 1..N at time k*dt (the models'
 horizon steps). Cost sum_k ||x_k - x_ref,k||^2_Wx + ||u_k||^2_Wu + w_o J_o(x_k, k), plus a
 terminal weight. The potential enters as the residual sqrt(w_o J) so only first
-derivatives of the network are needed (its exact Jacobian comes from autograd).
+derivatives of the network are needed (each model's exact Jacobian, models/inference.py).
 
 Why the SQP loop is written here: CasADi's sqpmethod wants an exact or BFGS Hessian of an
 expression graph; a Gauss-Newton Hessian of an external network is assembled explicitly
-in a few lines, and the QP itself is CasADi's (qrqp by default; osqp selectable).
+in a few lines, and the QP itself (condensed to the control deltas) is CasADi's ``conic``
+(DAQP by default).
 
 Stage poses outside the model's window are evaluated at the nearest window point with
 zero gradient across the border.
