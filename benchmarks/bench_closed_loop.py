@@ -65,7 +65,9 @@ def main():
                                  "min_clearance_obstacles": round(min(r.min_clearance_obstacles, 99.0), 3),
                                  "message": r.message})
                 print(name, scen, seed, episodes[-1], flush=True)
-        lat = np.array([i["time_total"] for i in planner.infos]) if planner.infos and "time_total" in planner.infos[0] else None
+        # The MPC's cycles carry its timing split; a planner's other replies (no plan yet, a
+        # route the footprint cannot drive) do not.
+        timed = [i for i in planner.infos if "time_total" in i]
         res = {
             "episodes": episodes,
             "success_rate": float(np.mean([e["success"] for e in episodes])),
@@ -74,12 +76,12 @@ def main():
             "wall_s": round(time.perf_counter() - t0, 1),
             "cycles": len(planner.infos),
         }
-        if lat is not None:
+        if timed:
             for k in ("time_crop", "time_encode", "time_solve", "time_check", "time_total"):
-                v = np.array([i[k] for i in planner.infos]) * 1e3
+                v = np.array([i[k] for i in timed]) * 1e3
                 res[k + "_median_ms"] = round(float(np.median(v)), 2)
                 res[k + "_p95_ms"] = round(float(np.percentile(v, 95)), 2)
-            res["iterations_mean"] = float(np.mean([i["iterations"] for i in planner.infos]))
+            res["iterations_mean"] = float(np.mean([i["iterations"] for i in timed]))
             st = [i["status"] for i in planner.infos]
             res["status_counts"] = {s: st.count(s) for s in sorted(set(st))}
         out[name] = res
