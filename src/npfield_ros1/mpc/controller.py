@@ -10,7 +10,6 @@ go from map to window frame by subtracting the window origin.
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,32 +21,10 @@ from npfield_ros1.mpc.config import MPCConfig
 from npfield_ros1.mpc.corners import CornerTurns
 from npfield_ros1.mpc.errors import MPCError
 from npfield_ros1.mpc.execution import BaseExecution
+from npfield_ros1.mpc.fallbacks import ExecutedPlan, Fallbacks
 from npfield_ros1.mpc.safety import SafetyCheck
 from npfield_ros1.mpc.sqp import GaussNewtonSQP
 from npfield_ros1.mpc.walkers import as_planned, cautious_speed, obstacle_ahead, walker_discs
-
-
-@dataclass
-class Fallback:
-    """What is executed instead of an unusable optimised plan."""
-
-    U: np.ndarray  # (N, 2) its controls
-    X: np.ndarray  # (N+1, 4) its states, rolled out as the base executes them
-    u0: np.ndarray  # (2,) the control sent now
-    limits: object  # DiffDriveLimits an escape executes within (the base's); None: the planner's
-    plan: object  # the ExecutedPlan the next cycle continues from; None: the current one goes on
-    status: str  # "<reason>:<fallback name>"
-    verdict: object  # its SafetyVerdict
-
-
-@dataclass
-class ExecutedPlan:
-    """The plan the base is executing: the next cycle continues from it."""
-
-    U: np.ndarray  # (N, 2) controls
-    n_plan: int  # its first n_plan stages are plan controls; the base brakes after them
-    t0: float  # clock time at which its stage 0 began
-    limits: object = None  # DiffDriveLimits it executes within (None: the planner's; an escape's own)
 
 
 class NPFieldMPC:
@@ -71,6 +48,7 @@ class NPFieldMPC:
         self.safety = SafetyCheck(self.footprint, cfg.dt, cfg.check_substeps, cfg.wall_margin, cfg.obstacle_margin, reach,
                                   cfg.walker_speed_margin)
         self.corners = CornerTurns(cfg)
+        self.fallbacks = Fallbacks(cfg, self.exec, self.safety, self.escape)
         self.stuck_since = None  # clock time since which the robot has stood with a wall in every plan's way
         self.evading_since = None  # clock time at which the evasion being executed was chosen
 
@@ -225,87 +203,10 @@ class NPFieldMPC:
         return h if abs(wrap_angle(h - x0[2])) > self.cfg.align_angle else None
 
     def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles, ref=None, path=None, known=None):
-        """The executed plan when the optimised one is unusable, the first that checks safe
-        of: 0) with a wall in its way, the global path followed by pure pursuit; 1) the
-        optimised plan up to its first unsafe stage, braking from there (keeps
-        progress while stopping short of the predicted contact); 2) when stopped off the
-        path's heading with a wall in the way, turning in place onto it; 2b) after standing
-        so for stuck_time, backing straight off; 3) the plan being
-        executed, continued from now (it checked safe when chosen); 4) braking now;
-        5) an evasion, when even a stop is reached by a walker's predicted box. With none
-        safe: the wall-clear candidate that keeps farthest from the obstacles (braking
-        when none is wall-clear). All are rolled out as the base executes them; ``known``
-        holds the (X, verdict) of candidates the cycle already rolled out and checked.
-
-        Returns a :class:`Fallback`."""
-        c, n = self.cfg, self.cfg.horizon
-        ex = self.exec
-        candidates = []
-        if path is not None and c.follow_lookahead > 0 and verdict is not None and not verdict.wall_clear:
-            # A wall in the optimised plan's way: the global path itself (footprint-checked)
-            # followed closely, before stopping short of the wall.
-            Uf, kf = ex.follow_path(x0, path, cautious_speed(c, x0, obstacles), c.follow_lookahead)
-            candidates.append(("follow_path", Uf, kf, 0.0, None, ExecutedPlan(Uf, kf, t)))
-        if fallback == "unsafe_plan" and verdict.first_bad is not None and verdict.first_bad >= 3:
-            keep = verdict.first_bad - 2
-            Ut = np.vstack([U[:keep], ex.braking(X[keep])[: n - keep]])
-            candidates.append(("truncated", Ut, keep, 0.0, None, ExecutedPlan(Ut, keep, t)))
-        heading = self._align_heading(x0, ref)
-        if heading is not None and (verdict is None or not verdict.wall_clear):
-            # Stopped across the path at a turn the body cannot drive round (a gap, a
-            # corridor corner): a diff-drive base turns in place where its footprint allows,
-            # and the next cycle's plan starts along the path.
-            Ua, ka = ex.align(x0, heading)
-            candidates.append(("align", Ua, ka, 0.0, None, ExecutedPlan(Ua, ka, t)))
-        if (c.back_off_distance > 0 and self.stuck_since is not None and t - self.stuck_since >= c.stuck_time
-                and self.escape.v_min < 0):
-            # Stood that long nose-in at a wall end where neither turning nor driving on
-            # checks safe: back straight off, so the next plans have room to turn.
-            Ub, kb = ex.back_off(x0, c.back_off_distance, min(c.back_off_speed, -self.escape.v_min))
-            candidates.append(("back_off", Ub, kb, 0.0, self.escape, ExecutedPlan(Ub, kb, t, self.escape)))
-        if self.plan is not None:
-            candidates.append(("shifted_previous", self.plan.U, self.plan.n_plan, tau, self.plan.limits, None))
-        Ub = ex.braking(x0)
-        candidates.append(("braking", Ub, 0, 0.0, None, ExecutedPlan(Ub, 0, t)))
-        evasions = [("evade_" + name, Ue, k, 0.0, self.escape, ExecutedPlan(Ue, k, t, self.escape))
-                    for name, Ue, k in ex.evasions(self.escape)]
-        chosen, best_key, safe_escapes, held = None, None, [], None
-        escaping = self.plan is not None and self.plan.limits is self.escape
-        for cand in candidates + evasions:
-            name, Uc, n_plan, shift, lim, _ = cand
-            if known and name in known:
-                Xc, v = known[name]
-            else:
-                Xc = ex.rollout(x0, Uc, n_plan, shift, lim)
-                v = self.safety.check(Xc, obstacles)
-            if v.safe and not name.startswith("evade_"):
-                chosen = (cand, Xc, v)
-                break
-            if v.safe:
-                safe_escapes.append((min(v.min_obstacle_distance, 1.0), -len(safe_escapes), cand, Xc, v))
-                continue
-            braking = name == "braking"
-            # Wall-clear first; then clear of the walkers as tracked (only the margins
-            # failed), farthest from them; then the latest predicted contact (time for the
-            # walker or the next cycle to do better); among wall contacts, stop.
-            key = ((1, v.clearance > 0, min(v.clearance, 1.0), v.first_obstacle, v.min_obstacle_distance, braking)
-                   if v.wall_clear else (0, braking, v.first_obstacle, v.min_obstacle_distance))
-            if best_key is None or key > best_key:
-                best_key, best = key, (cand, Xc, v)
-            if escaping and name == "shifted_previous" and v.wall_clear:
-                held = (key, (cand, Xc, v))
-        if chosen is None and safe_escapes:  # the escape that keeps farthest from the walkers
-            chosen = max(safe_escapes, key=lambda e: e[:2])[2:]
-        if chosen is None and held is not None and held[0][:2] == best_key[:2] \
-                and held[0][2] >= best_key[2] - c.evade_hold:
-            # None checks safe: the escape under way goes on unless another keeps clearly
-            # farther from the walkers; a new pick each cycle (left, then right) cancels out.
-            chosen = held[1]
-        if chosen is None:
-            chosen = best
-        (name, Uc, n_plan, shift, lim, new_plan), Xc, v = chosen
-        u0 = np.array(ex.control(Uc, n_plan, shift, x0[3], lim)[:2], dtype=np.float64)
-        return Fallback(Uc, Xc, u0, lim, new_plan, "%s:%s" % (fallback, name), v)
+        """The executed plan when the optimised one is unusable (:class:`.fallbacks.Fallbacks`):
+        a :class:`Fallback`."""
+        return self.fallbacks.choose(x0, U, X, verdict, fallback, tau, t, obstacles, self.plan, self.stuck_since,
+                                     self._align_heading(x0, ref), path, known)
 
     def reset(self):
         self.plan = self.prev_X = self.detour = self.stuck_since = self.evading_since = None
