@@ -84,8 +84,7 @@ class ParallelHeads(nn.Module):
 
     def diagonal_dual(self, v, t, extra=None):  # (B, H, n_in), (B, H, 3, n_in) [, dual (B, H), (B, H, 3)] -> (B, H), (B, H, 3)
         h, dh = gelu_and_grad(self._pre_diagonal(v, None if extra is None else extra[0]))  # (B, H, hidden)
-        b, n, _, n_in = t.shape
-        tz = (t.permute(1, 0, 2, 3).reshape(n, b * 3, n_in) @ self.w1).reshape(n, b, 3, -1).transpose(0, 1)  # (B, H, 3, hidden)
+        tz = (t.transpose(0, 1) @ self.w1[:, None]).transpose(0, 1)  # (B, H, 3, hidden): head k's first layer on row k
         if extra is not None:
             tz = tz + extra[1][..., None] * self.w_speed[:, None, :]
         th = tz * dh.unsqueeze(2)
@@ -185,8 +184,8 @@ class DynamicMLP(PotentialModel):
         if off is not None:  # step k's offset of pose k: (B, H) and its tangent (B, H, 3)
             off = (torch.diagonal(off[0], dim1=1, dim2=2), torch.diagonal(off[1], dim1=1, dim2=3).transpose(1, 2))
         y, ty = self.heads.diagonal_dual(v, t, extra=off)  # (B, H), (B, H, 3) logits
-        y = torch.sigmoid(y)
-        return y, ty * (y * (1.0 - y))[..., None]
+        y, jac = sigmoid_dual(y[..., None], ty[..., None])  # as one output per row: (B, H, 1), (B, H, 1, 3)
+        return y[..., 0], jac[..., 0, :]
 
 
 def relative_features(poses, obstacle):

@@ -217,10 +217,11 @@ class PotentialContext:
                     return m.query(self.enc, p[:, None, :])[:, 0, 0].double().cpu().numpy()
                 y, g = m.query_jacobian(self.enc, p[:, None, :])  # frame k with pose k: (H, 1, 1), (H, 1, 1, 3)
             return y[:, 0, 0].double().cpu().numpy(), g[:, 0, 0].double().cpu().numpy()
-        if m.stage_jacobian == "forward" or not jacobian:
+        if not jacobian:
             with torch.no_grad():
-                if not jacobian:
-                    return self._all_steps(p, stage=True).double().cpu().numpy()
+                return self._all_steps(p, stage=True).double().cpu().numpy()
+        if m.stage_jacobian == "forward":
+            with torch.no_grad():
                 y, g = self._all_steps(p, forward_jacobian=True, stage=True)  # (H,), (H, 3)
             return y.double().cpu().numpy(), g.double().cpu().numpy()
         # One output per pose, so one reverse pass gives the whole Jacobian: for the GPT
