@@ -386,9 +386,16 @@ class TestNavigation(unittest.TestCase):
         if self.case != "faults":
             self.skipTest("case %s" % self.case)
         # The node reads odometry through this relay (its ~odom_topic), which can pause.
-        relay = rospy.Publisher("/test_navigation/odometry", Odometry, queue_size=5)
+        # Only the newest message, without Nagle's delay: a relay that queued would age the
+        # odometry past the node's transform_tolerance on a loaded machine.
+        relay = rospy.Publisher("/test_navigation/odometry", Odometry, queue_size=1, tcp_nodelay=True)
         paused = threading.Event()
-        sub = rospy.Subscriber("/odometry/filtered", Odometry, lambda m: None if paused.is_set() else relay.publish(m))
+        sub = rospy.Subscriber("/odometry/filtered", Odometry, lambda m: None if paused.is_set() else relay.publish(m),
+                               queue_size=1, tcp_nodelay=True)
+        end = time.time() + 10.0
+        while time.time() < end and relay.get_num_connections() == 0:
+            time.sleep(0.05)
+        self.assertGreater(relay.get_num_connections(), 0, "move_base never subscribed to the odometry relay")
 
         def nav_status(pred, after):
             def ok(a):
@@ -397,7 +404,10 @@ class TestNavigation(unittest.TestCase):
             return ok
 
         self.client.send_goal(move_base_goal(7.0, 2.0, 0.0))
-        self.assertIsNotNone(self.cmd.wait(lambda m: abs(m.linear.x) > 0.05, timeout=30.0), "the robot never moved")
+        moved = self.cmd.wait(lambda m: abs(m.linear.x) > 0.05, timeout=30.0)
+        with self.stats.lock:
+            self.assertIsNotNone(moved, "the robot never moved (goal state %d: %s); states:\n%s" % (
+                self.client.get_state(), self.client.get_goal_status_text(), "\n".join(self.stats.changes)))
         # The tracker dies: the robot goes on (walkers stay costmap cells) with a WARN.
         t_kill = rospy.get_time()
         rosnode.kill_nodes(["/obstacle_tracker"])

@@ -87,11 +87,12 @@ def room_grid():
 
 
 def write_nav_bag(path, seconds=1.5, ns="", costmaps=True, plan=True, obstacles=True, scans=False, stats=True,
-                  chunk_threshold=None, abort=False, t0=100.0):
+                  chunk_threshold=None, abort=False, t0=100.0, stats_first=()):
     """The room run as the recorder stores it: tf (map -> odom -> base_link, base_link ->
     front_laser static), odometry, the map, both costmaps (full grids and updates), the
     tracked walker, the goal, the global plan, and per 0.1 s control cycle a cmd_vel then
-    ~stats. ``abort``: the writer stops without its index (a killed recorder)."""
+    ~stats (``stats_first``: the cycles whose ~stats the recorder read first). ``abort``: the
+    writer stops without its index (a killed recorder)."""
     from rosbags.rosbag1 import Writer
 
     ts = typestore()
@@ -200,7 +201,7 @@ def write_nav_bag(path, seconds=1.5, ns="", costmaps=True, plan=True, obstacles=
                                                         data=np.full(16, 100, np.int8))
             put("move_base/local_costmap/costmap_updates", "map_msgs/msg/OccupancyGridUpdate", upd, t)
         cmd = T["geometry_msgs/msg/Twist"](linear=V3(x=SPEED, y=0.0, z=0.0), angular=V3(x=0.0, y=0.0, z=0.01 * k))
-        put("cmd_vel", "geometry_msgs/msg/Twist", cmd, t + 0.02)
+        put("cmd_vel", "geometry_msgs/msg/Twist", cmd, t + (0.022 if k in stats_first else 0.02))
         if stats:
             st = T["npfield_ros1/msg/NavigationStats"](header=header(t + 0.021), latency=0.03, solve_time=0.02,
                                                        encode_time=0.0, cycle_time=0.025, iterations=2, missed_cycles=0,

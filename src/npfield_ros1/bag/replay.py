@@ -133,6 +133,10 @@ class Replayer:
         self.dt = plan_dt(self.planner)
         self.has_plan, self.need_plan, self.last_plan_try = False, False, -math.inf
         self.cmd = (math.nan, math.nan)  # the newest recorded command
+        # The node publishes a cycle's cmd_vel just before its ~stats, but the recorder reads
+        # them on two connections, so the bag holds either order: a stats instant is paired
+        # with the newest command since the previous stats, or else with the next one to come.
+        self.cmd_since_stats, self.pending = False, None  # pending: a row waiting for its command
         self.rows, self.statuses, self.plans, self.skipped = [], [], [], Counter()
         self.instants, self.t0, self.last_plan_t = 0, None, -math.inf
         self._contact_key, self._contact = None, None
@@ -183,15 +187,28 @@ class Replayer:
         if self.instant_role == "cmd_vel":
             off = self.state.offset
             return self._instant(t, t + off if off is not None else t, None)
+        if self.pending is not None:  # this cycle's command, read after its stats
+            i, self.pending = self.pending, None
+            row = list(self.rows[i])
+            row[COLUMNS.index("v_recorded")], row[COLUMNS.index("w_recorded")] = self.cmd
+            self.rows[i] = tuple(row)
+        else:
+            self.cmd_since_stats = True
         return None
 
     def _stats(self, m, t):
         self.state.clock(stamp_of(m.header), t)
+        recorded, self.pending = self.cmd_since_stats, None
+        self.cmd_since_stats = False
         if m.state != "CONTROLLING":
             self._instant_seen()
             self.skipped["recorded state %s" % m.state] += 1
             return None
-        return self._instant(t, stamp_of(m.header), float(m.solve_time))
+        n = len(self.rows)
+        done = self._instant(t, stamp_of(m.header), float(m.solve_time), recorded)
+        if not recorded and len(self.rows) > n:
+            self.pending = n
+        return done
 
     def _instant_seen(self):
         self.instants += 1
@@ -201,9 +218,10 @@ class Replayer:
         self.skipped[reason] += 1
         return None
 
-    def _instant(self, t, now, recorded_solve):
+    def _instant(self, t, now, recorded_solve, recorded=True):
         """One control cycle on the state at bag time ``t`` (``now``: the node's clock);
-        returns (v, w, predicted (K, 3), now), None when it is not replayed."""
+        ``recorded``: whether the cycle's recorded command has been read (else filled in
+        later). Returns (v, w, predicted (K, 3), now), None when it is not replayed."""
         from npfield_ros1.geometry import ObstacleSet
         from npfield_ros1.planners import RobotState, VelocityCommand, World
 
@@ -237,7 +255,8 @@ class Replayer:
         if self.t0 is None:
             self.t0 = t
         v, w = (float(cmd.v), float(cmd.w)) if math.isfinite(cmd.v) and math.isfinite(cmd.w) else (0.0, 0.0)
-        self.rows.append((t - self.t0, now, pose[0], pose[1], pose[2], self.cmd[0], self.cmd[1], v, w, solve,
+        rec = self.cmd if recorded else (math.nan, math.nan)
+        self.rows.append((t - self.t0, now, pose[0], pose[1], pose[2], rec[0], rec[1], v, w, solve,
                           math.nan if recorded_solve is None else recorded_solve, cs, co,
                           float(info.get("ok", True) is False), float(len(obstacles))))
         self.statuses.append(str(info.get("status", "")))

@@ -101,9 +101,10 @@ class NavigationInputs:
         self.obstacles = None  # (stamp, frame, [MovingObstacle])
         self.odom_topic = rospy.resolve_name(cfg.odom_topic)
         self.obstacles_topic = rospy.resolve_name(cfg.obstacles_topic)
-        self.sub_odom = rospy.Subscriber(self.odom_topic, Odometry, self.on_odom, queue_size=1)
+        # Small messages read for their freshness: no Nagle delay (it can hold one up to 40 ms).
+        self.sub_odom = rospy.Subscriber(self.odom_topic, Odometry, self.on_odom, queue_size=1, tcp_nodelay=True)
         self.sub_obstacles = rospy.Subscriber(self.obstacles_topic, DynamicObstacleArray, self.on_obstacles,
-                                              queue_size=1)
+                                              queue_size=1, tcp_nodelay=True)
 
     def on_odom(self, msg):
         v, w = msg.twist.twist.linear.x, msg.twist.twist.angular.z

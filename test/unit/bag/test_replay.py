@@ -52,6 +52,15 @@ def test_the_recorded_inputs_reach_the_planner(replayed):
     assert r.notes == [] and not r.spans
 
 
+def test_each_cycle_is_compared_with_its_own_command(tmp_path):
+    """The recorder reads cmd_vel and ~stats on two connections: where a cycle's ~stats came
+    first (the first CONTROLLING cycle among them), the cycle still gets its own command."""
+    path = tmp_path / "run.bag"
+    write_nav_bag(path, stats_first={1, 4, 5, 9})
+    r = replay(path, ReplayConfig(planner=PLANNER))
+    np.testing.assert_allclose(r.rows[:, COLUMNS.index("w_recorded")], 0.01 * np.arange(1, 16), atol=1e-12)
+
+
 def test_the_report(replayed, run_bag):
     r, out = replayed
     rep = run_bag.parent / "report"
