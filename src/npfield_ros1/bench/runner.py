@@ -164,6 +164,8 @@ def run_one(scene: Scene, planner_name: str, cfg: BenchConfig, threads: int = 1)
         "scene": scene.id, "set": scene.set, "planner": planner_name, "seed": seed, "narrow": scene.narrow,
         "walkers": len(scene.walkers), "outcome": r.outcome, "collided": r.collided, "collision_with": r.collision_with,
         "collision_speed": None if not math.isfinite(r.collision_speed) else round(r.collision_speed, 3),
+        "collision_tracked": r.collision_tracked,
+        "collision_bearing": None if not math.isfinite(r.collision_bearing) else round(r.collision_bearing, 1),
         "message": r.message, "time": round(r.time, 2), "path_length": round(m["path_length"], 3),
         "smoothness": round(m["smoothness"], 4), "aol": round(m["aol"], 4),
         "safety_distance": round(min(r.safety_distance, 99.0), 4),
@@ -279,7 +281,7 @@ def load_runs(out_dir, scene_ids: Sequence[str], planners: Sequence[str]) -> Dic
 
 
 CSV_FIELDS = ["scene", "set", "planner", "seed", "narrow", "walkers", "outcome", "collided", "collision_with",
-              "collision_speed", "goal_distance", "time", "path_length", "smoothness", "aol", "safety_distance", "clearance_static",
+              "collision_speed", "collision_tracked", "collision_bearing", "goal_distance", "time", "path_length", "smoothness", "aol", "safety_distance", "clearance_static",
               "clearance_walkers", "calls", "fallback_share", "planning_ms_median", "planning_ms_p95", "message"]
 
 

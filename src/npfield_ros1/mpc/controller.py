@@ -44,7 +44,10 @@ class NPFieldMPC:
         self.detour = None  # (name, sign) of the side kept while a walker is being passed
         self.exec = BaseExecution(n, cfg.dt, cfg.limits)
         self.escape = cfg.escape_limits()
-        reach = cfg.limits.v_max * n * cfg.dt  # the farthest a plan can go
+        # The farthest a plan can go, an evasion at the base's limits included: the check's
+        # map crop counts everything outside it as a wall, so a shorter reach failed every
+        # escape that drives on for the horizon.
+        reach = max(cfg.limits.v_max, self.escape.v_max, -self.escape.v_min) * n * cfg.dt
         self.safety = SafetyCheck(self.footprint, cfg.dt, cfg.check_substeps, cfg.wall_margin, cfg.obstacle_margin, reach,
                                   cfg.walker_speed_margin)
         self.corners = CornerTurns(cfg)

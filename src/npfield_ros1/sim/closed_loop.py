@@ -56,6 +56,8 @@ class EpisodeConfig:
     goal_yaw_tolerance: Optional[float] = 0.3  # rad; None: position only
     stop_on_collision: bool = True  # a run ends at its first contact
     clearance_reach: float = 1.0  # m: clearances are exact up to this (the safety distance is a minimum)
+    track_match: float = 1.0  # m: a walker counts as told to the planner when a given obstacle is this close to it
+    track_memory: float = 1.0  # s: ... within this long before a contact (else the contact was with an untracked walker)
     stuck_window: float = 15.0  # s: a time-out is "stuck" when the robot moved < stuck_distance in it
     stuck_distance: float = 0.3  # m
     base: HuskyShimConfig = field(default_factory=HuskyShimConfig)  # the limits the base enforces
@@ -83,6 +85,11 @@ class EpisodeResult:
     collision_with: str = ""  # wall | map_edge | walker
     collision_speed: float = math.nan  # m/s of the robot at its contact
     statuses: List[str] = field(default_factory=list)  # the planner's status per call
+    # A walker contact: whether the planner had been told of that walker within track_memory
+    # before it (False: a walker it never knew of, e.g. one coming from the laser's blind
+    # spot behind), and the walker centre's bearing in the robot frame (0 ahead, +-180 behind).
+    collision_tracked: Optional[bool] = None
+    collision_bearing: float = math.nan  # deg
 
     @property
     def safety_distance(self) -> float:
@@ -144,6 +151,8 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
     abort_reason = ""
     n_ticks = int(round(cfg.max_time / dt_p))
     hist = []  # (t, x, y) per call, for the stuck test
+    told_at = [-math.inf] * len(walkers)  # per walker: the last call whose obstacles held it
+    tracked, bearing = None, math.nan
 
     def clearances(k):
         fp = transform_points(poly, (x, y, th))
@@ -159,6 +168,8 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
             if not what:
                 what = "walker" if d_obs <= 0.0 else ("map_edge" if _outside(grid, fp) else "wall")
                 speed_at = v
+                if what == "walker":
+                    tracked, bearing = _contact_walker(walkers, told_at, t, (x, y, th), fp, cfg.track_memory)
             if cfg.stop_on_collision:
                 outcome = "collision"
                 break
@@ -170,6 +181,7 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
         if k == next_call:
             state = RobotState(x, y, th, v, w)
             seen = perception.observe(t, (x, y, th))
+            _note_told(walkers, seen, t, told_at, cfg.track_match)
             t0 = clock()
             cmd, info = local_planner.compute_velocity_commands(state, World(grid, seen, t))
             c = clock() - t0
@@ -212,7 +224,27 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
         if collided:
             message += " after a contact with the %s" % what
     return EpisodeResult(outcome == "goal" and not collided, collided, t_end, min_obs, min_static, dist,
-                         np.array(traj), lat, message, outcome, what, speed_at, statuses)
+                         np.array(traj), lat, message, outcome, what, speed_at, statuses, tracked, bearing)
+
+
+def _note_told(walkers, seen, t, told_at, match) -> None:
+    """Mark the walkers that the obstacles given to the planner at time ``t`` hold."""
+    if not len(seen):
+        return
+    given = np.array([[o.x, o.y] for o in seen.obstacles])  # (M, 2)
+    for i, wk in enumerate(walkers):
+        o = wk.obstacle(t)
+        if np.min(np.hypot(given[:, 0] - o.x, given[:, 1] - o.y)) <= match:
+            told_at[i] = t
+
+
+def _contact_walker(walkers, told_at, t, pose, fp, memory):
+    """(whether the planner knew of the walker in contact, its bearing [deg] from the robot)."""
+    d = [float(ObstacleSet([wk.obstacle(t)]).footprint_distances(fp[None], [0.0])[0]) for wk in walkers]
+    i = int(np.argmin(d))
+    o = walkers[i].obstacle(t)
+    bearing = math.degrees(wrap_angle(math.atan2(o.y - pose[1], o.x - pose[0]) - pose[2]))
+    return t - told_at[i] <= memory, bearing
 
 
 def run_episode(local_planner, grid: GridMap, start, goal, obstacles: List[MovingObstacle], footprint,

@@ -77,6 +77,21 @@ def test_a_walker_heading_at_the_stopped_robot_is_evaded_not_waited_for(mpc):
     assert np.hypot(*(X[-1, :2] - x0[:2])) > 0.5
 
 
+def test_every_escape_is_judged_on_the_map_not_on_the_check_window(mpc):
+    """In open space each evasion, rolled out at the base's limits (1 m/s for the 5 s
+    horizon: farther than a comfort-speed plan goes), is wall-clear."""
+    grid = GridMap(np.zeros((200, 200), np.int8), 0.1)
+    x0 = np.array([10.0, 10.0, 0.0, 0.0])
+    mpc.reset()
+    mpc.safety.prepare(grid, x0[:2])
+    reach = {}
+    for name, U, k in mpc.exec.evasions(mpc.escape):
+        X = mpc.exec.rollout(x0, U, k, 0.0, mpc.escape)
+        reach[name] = np.hypot(*(X[-1, :2] - x0[:2]))
+        assert mpc.safety.check(X, ObstacleSet()).wall_clear, name
+    assert reach["ahead"] > 4.0
+
+
 def test_braking_is_kept_when_no_walker_threatens(mpc):
     grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
     x0 = np.array([3.0, 3.0, 0.0, 0.3])

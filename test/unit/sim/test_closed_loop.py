@@ -120,3 +120,23 @@ def test_stuck_time_out_is_named():
     r = simulate(ConstantCommand(0.0), _open(), (1.0, 3.0, 0.0), (5.0, 3.0), [], FOLDED, path,
                  EpisodeConfig(max_time=20.0, latency="ignore"))
     assert r.outcome == "timeout" and "stuck" in r.message and not r.collided
+
+
+def test_a_walker_contact_says_whether_the_planner_knew_of_it_and_from_where():
+    from npfield_ros1.sim.closed_loop import ConstantVelocity
+    from npfield_ros1.sim.perception import TrackerPerception
+
+    path = np.array([[5.0, 3.0], [9.0, 3.0]])
+    cfg = EpisodeConfig(max_time=6.0, latency="ignore")
+    # Walking up behind the standing robot, in the front laser's blind spot: never tracked.
+    behind = MovingObstacle(1.0, 3.0, 0.0, 1.2, 0.0, 0.7, 0.5)
+    r = simulate(ConstantCommand(0.0), _open(), (5.0, 3.0, 0.0), (9.0, 3.0), [behind], FOLDED, path, cfg,
+                 TrackerPerception(_open(), [ConstantVelocity(behind)], np.random.default_rng(0)))
+    assert r.collision_with == "walker" and r.collision_tracked is False
+    assert abs(r.collision_bearing) > 170.0
+    # Walking at it from ahead, in the laser's view: tracked when it hits.
+    ahead = MovingObstacle(9.0, 3.0, np.pi, -1.2, 0.0, 0.7, 0.5)
+    r = simulate(ConstantCommand(0.0), _open(), (5.0, 3.0, 0.0), (9.0, 3.0), [ahead], FOLDED, path, cfg,
+                 TrackerPerception(_open(), [ConstantVelocity(ahead)], np.random.default_rng(0)))
+    assert r.collision_with == "walker" and r.collision_tracked is True
+    assert abs(r.collision_bearing) < 10.0
