@@ -1,5 +1,6 @@
 """Shared pieces of the rostest scripts: a subscriber that keeps every message with its
-arrival time and waits for a predicate, and a move_base goal."""
+arrival time and waits for a predicate, a wait for a publisher's first subscriber, and a
+move_base goal."""
 
 import math
 import threading
@@ -16,6 +17,15 @@ def move_base_goal(x, y, yaw, frame="map"):
     g.target_pose.pose.position.x, g.target_pose.pose.position.y = x, y
     g.target_pose.pose.orientation.z, g.target_pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
     return g
+
+
+def wait_for_subscriber(pub, timeout=10.0) -> bool:
+    """Whether ``pub`` has a subscriber within ``timeout`` s (a message published before the
+    connection is made is lost)."""
+    end = time.time() + timeout
+    while time.time() < end and pub.get_num_connections() == 0:
+        time.sleep(0.05)
+    return pub.get_num_connections() > 0
 
 
 class Latest:

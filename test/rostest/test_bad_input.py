@@ -19,7 +19,7 @@ from std_msgs.msg import UInt32
 
 from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import msg_from_grid
-from ros_helpers import Latest
+from ros_helpers import Latest, wait_for_subscriber
 
 
 def _scan(frame="front_laser", box_at=(3.0, 0.0)):
@@ -51,9 +51,7 @@ class TestBadInput(unittest.TestCase):
         cls.rejected = Latest("/obstacle_tracker/rejected", UInt32)
         cls.obstacles = Latest("/obstacles", DynamicObstacleArray)
         assert cls.rejected.wait(timeout=20.0) is not None, "tracker not up"
-        end = time.time() + 10
-        while time.time() < end and cls.scan.get_num_connections() == 0:
-            time.sleep(0.05)
+        wait_for_subscriber(cls.scan)
         grid = np.zeros((200, 200), np.int8)  # a free 10 m room, walls on the rim
         grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = 100
         cls.good_map = msg_from_grid(grid, 0.05, (0.0, 0.0), "map")

@@ -44,7 +44,7 @@ from visualization_msgs.msg import MarkerArray
 
 from npfield_ros1.msg import DynamicObstacleArray, NavigationStats
 from npfield_ros1.ros.conversions import obstacle_from_msg
-from ros_helpers import Latest, move_base_goal
+from ros_helpers import Latest, move_base_goal, wait_for_subscriber
 
 
 class Collisions:
@@ -392,10 +392,7 @@ class TestNavigation(unittest.TestCase):
         paused = threading.Event()
         sub = rospy.Subscriber("/odometry/filtered", Odometry, lambda m: None if paused.is_set() else relay.publish(m),
                                queue_size=1, tcp_nodelay=True)
-        end = time.time() + 10.0
-        while time.time() < end and relay.get_num_connections() == 0:
-            time.sleep(0.05)
-        self.assertGreater(relay.get_num_connections(), 0, "move_base never subscribed to the odometry relay")
+        self.assertTrue(wait_for_subscriber(relay), "move_base never subscribed to the odometry relay")
 
         def nav_status(pred, after):
             def ok(a):

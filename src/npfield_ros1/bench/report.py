@@ -18,8 +18,8 @@ def _f(v, fmt="%.3f"):
 def failure_table(runs_by_planner: dict) -> str:
     """Per planner: how its runs failed (contacts by what and the robot's speed; walker
     contacts with a walker the planner was never told of, and from behind the robot, beyond
-    the front laser's 270 degrees; time-outs stuck or moving, and how many of those stopped within 0.3 m of the goal but outside
-    the goal tolerance) and how narrow scenes fared."""
+    the front laser's 270 degrees; time-outs stuck or moving, and how many of those stopped
+    within 0.3 m of the goal but outside the goal tolerance) and how narrow scenes fared."""
     lines = ["| planner | wall contact moving / stopped | walker contact moving / stopped "
              "| walker contacts untracked / from behind | time-out stuck / moving | time-outs within 0.3 m of the goal "
              "| success on narrow / wide scenes | fallback share of cycles |",
@@ -31,15 +31,14 @@ def failure_table(runs_by_planner: dict) -> str:
             return sum(1 for r in runs if pred(r))
         moving = lambda r: (r.get("collision_speed") or 0.0) > 0.05  # noqa: E731
         wall = lambda r: r["collision_with"] in ("wall", "map_edge")  # noqa: E731
+        walker = lambda r: r["collision_with"] == "walker"  # noqa: E731
+        behind = lambda r: r.get("collision_bearing") is not None and abs(r["collision_bearing"]) > 135.0  # noqa: E731
         ok = lambda r: r["outcome"] == "goal" and not r["collided"]  # noqa: E731
         narrow = [r for r in runs if r.get("narrow")]
         wide = [r for r in runs if not r.get("narrow")]
-        walker = lambda r: r["collision_with"] == "walker"  # noqa: E731
-        behind = lambda r: r.get("collision_bearing") is not None and abs(r["collision_bearing"]) > 135.0  # noqa: E731
         lines.append("| %s | %d / %d | %d / %d | %d / %d | %d / %d | %d | %d/%d / %d/%d | %.0f %% |" % (
             name.split("/")[-1], n(lambda r: wall(r) and moving(r)), n(lambda r: wall(r) and not moving(r)),
-            n(lambda r: r["collision_with"] == "walker" and moving(r)),
-            n(lambda r: r["collision_with"] == "walker" and not moving(r)),
+            n(lambda r: walker(r) and moving(r)), n(lambda r: walker(r) and not moving(r)),
             n(lambda r: walker(r) and r.get("collision_tracked") is False), n(lambda r: walker(r) and behind(r)),
             n(lambda r: r["outcome"] == "timeout" and "stuck" in r["message"]),
             n(lambda r: r["outcome"] == "timeout" and "stuck" not in r["message"]),

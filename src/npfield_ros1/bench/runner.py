@@ -281,8 +281,9 @@ def load_runs(out_dir, scene_ids: Sequence[str], planners: Sequence[str]) -> Dic
 
 
 CSV_FIELDS = ["scene", "set", "planner", "seed", "narrow", "walkers", "outcome", "collided", "collision_with",
-              "collision_speed", "collision_tracked", "collision_bearing", "goal_distance", "time", "path_length", "smoothness", "aol", "safety_distance", "clearance_static",
-              "clearance_walkers", "calls", "fallback_share", "planning_ms_median", "planning_ms_p95", "message"]
+              "collision_speed", "collision_tracked", "collision_bearing", "goal_distance", "time", "path_length",
+              "smoothness", "aol", "safety_distance", "clearance_static", "clearance_walkers", "calls", "fallback_share",
+              "planning_ms_median", "planning_ms_p95", "message"]
 
 
 def write_reports(out_dir, scenes: Sequence[Scene], planners: Sequence[str]) -> dict:
