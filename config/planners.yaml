@@ -12,6 +12,7 @@ npfield_ros1/ThetaStar:
     footprint: [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]  # Husky, arm folded (footprints.yaml)
     margin: 0.03               # m from cell squares: the MPC's wall_margin, so its safety check accepts the path
     turn_cost: 0.3             # m of path per rad of in-place turn (times 1 + the clearance cost there)
+    refine: 2                  # no path on the map's cells: search again on cells 2x finer (a door centred on a cell edge)
 
 npfield_ros1/NPFieldDynamicMLP: &npfield
   model: ""                    # empty: the shipped models/<variant>.pt

@@ -45,6 +45,13 @@ class MPCConfig:
     corner_room: float = 0.15  # m the in-place turn at a vertex keeps from walls for the plan to round it while driving
     corner_behind: float = 0.3  # m: a vertex this far behind the robot's projection still holds it (overshoot)
     corner_yaw_rate: float = 0.6  # rad/s of the reference's turn at the vertex (the navigator's final-turn rate)
+    # Tight passages (mpc/passages.py): the path driven segment by segment, turning in place on the vertices.
+    tight_room: float = 0.1  # m: the footprint along the path this close to a wall makes a passage tight (0: never); an 0.86 m door
+    tight_reach: float = 2.0  # m of path ahead looked at: room to line up on the segment before the gap
+    tight_margin: float = 0.015  # m kept from walls there: the search kept 0.03, the tracking is good to about 0.015
+    tight_speed: float = 0.25  # m/s at most: stopping on a vertex within a stage at a_max
+    tight_arrive: float = 0.02  # m from a vertex that counts as on it
+    tight_align: float = 0.03  # rad: turning in place on a vertex until the body points this close along the next segment
     follow_lookahead: float = 0.3  # m: the path-following fallback's pure-pursuit point (0: no such fallback); short, so it cuts no corner the body cannot
     # Stopped with a wall in every plan's way for stuck_time: back straight off (0: never);
     # a body stopped nose-in at a wall end can neither turn nor drive on.
@@ -81,10 +88,12 @@ class MPCConfig:
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
                self.walker_clearance, self.walker_range, self.still_speed, self.align_angle, self.corner_angle,
                self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance, self.follow_lookahead,
-               self.evade_commit, self.evade_hold) < 0 \
+               self.evade_commit, self.evade_hold, self.tight_room, self.tight_reach, self.tight_margin) < 0 \
+                or not self.tight_speed > 0 or not self.tight_arrive > 0 or not self.tight_align > 0 \
                 or self.check_substeps < 1 or not self.corner_yaw_rate > 0 or not self.back_off_speed > 0:
-            raise ConfigError("mpc: the margins, walker terms, corner terms and evade_reverse_speed must be >= 0, "
-                              "check_substeps >= 1, corner_yaw_rate and back_off_speed > 0")
+            raise ConfigError("mpc: the margins, walker terms, corner and tight-passage terms and evade_reverse_speed "
+                              "must be >= 0, check_substeps >= 1, corner_yaw_rate, back_off_speed, tight_speed, "
+                              "tight_arrive and tight_align > 0")
         try:
             self.escape_limits()
         except ConfigError as e:

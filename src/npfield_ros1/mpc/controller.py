@@ -22,8 +22,9 @@ from npfield_ros1.mpc.corners import CornerTurns
 from npfield_ros1.mpc.errors import MPCError
 from npfield_ros1.mpc.execution import BaseExecution
 from npfield_ros1.mpc.fallbacks import ExecutedPlan, Fallbacks
+from npfield_ros1.mpc.passages import TightPassage
 from npfield_ros1.mpc.safety import SafetyCheck
-from npfield_ros1.mpc.sqp import GaussNewtonSQP
+from npfield_ros1.mpc.sqp import GaussNewtonSQP, SQPResult
 from npfield_ros1.mpc.walkers import as_planned, cautious_speed, obstacle_ahead, walker_discs
 
 
@@ -51,6 +52,7 @@ class NPFieldMPC:
         self.safety = SafetyCheck(self.footprint, cfg.dt, cfg.check_substeps, cfg.wall_margin, cfg.obstacle_margin, reach,
                                   cfg.walker_speed_margin)
         self.corners = CornerTurns(cfg)
+        self.passage = TightPassage(cfg)
         self.fallbacks = Fallbacks(cfg, self.exec, self.safety, self.escape)
         self.stuck_since = None  # clock time since which the robot has stood with a wall in every plan's way
         self.evading_since = None  # clock time at which the evasion being executed was chosen
@@ -122,7 +124,12 @@ class NPFieldMPC:
             self.detour = None
         ref_main = ref if self.detour is None else self._shifted(ref, self.detour[1])
         walkers = walker_discs(c, x0, obstacles)
-        sol = self.sqp.solve(x0, ref_main, ctx, window, U0, walkers=walkers)
+        tight = self._tight_plan(x0, path, obstacles, t)
+        if tight is None:
+            sol = self.sqp.solve(x0, ref_main, ctx, window, U0, walkers=walkers)
+        else:
+            Ut, Xt = tight[0]
+            sol = SQPResult(Ut, Xt, self.sqp.potential_values(ctx, Xt, window), 0, "ok:passage")
         U, X, vals, iters, status = sol.U, sol.X, sol.potential, sol.iterations, sol.status
         if self.detour is not None and status == "ok":
             status = "ok:detour_%s" % self.detour[0]
@@ -133,6 +140,8 @@ class NPFieldMPC:
         known = {}  # candidates already rolled out and checked this cycle: name -> (X, verdict)
         if status == "solver_failed" or not np.all(np.isfinite(U)):
             fallback = "solver_failed"
+        elif tight is not None:
+            verdict = tight[1]  # checked with the passage's margin
         else:
             verdict = self.safety.check(X, obstacles)
             t_detour = time.perf_counter()
@@ -196,6 +205,23 @@ class NPFieldMPC:
             "potential": vals.tolist(), "reference": ref, "window_origin": window.origin.tolist(),
         }
         return u0, X, info
+
+    def _tight_plan(self, x0, path, obstacles, t):
+        """In a tight passage (:mod:`.passages`), its plan when that checks safe: ((U, X),
+        verdict); else None. Not during an evasion's commitment (that goes on first)."""
+        c = self.cfg
+        if self.evading_since is not None and t - self.evading_since < c.evade_commit:
+            return None
+        stretch = self.passage.stretch(path, x0, self.safety)
+        if stretch is None:
+            return None
+        speed = min(c.tight_speed, cautious_speed(c, x0, obstacles))
+        U, k = self.passage.plan(x0, stretch, self.exec, speed)
+        X = self.exec.rollout(x0, U, k)
+        verdict = self.safety.check(X, obstacles, wall_margin=c.tight_margin)
+        if not verdict.safe:
+            return None
+        return (U, X), verdict
 
     def _align_heading(self, x0, ref):
         """The path's heading a little ahead (the third reference stage), or None when

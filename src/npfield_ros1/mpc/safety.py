@@ -62,11 +62,13 @@ class SafetyCheck:
         between = a + t[None, :, None] * d
         return np.concatenate([between, b], axis=1)
 
-    def check(self, X, obstacles: ObstacleSet) -> SafetyVerdict:
+    def check(self, X, obstacles: ObstacleSet, wall_margin=None) -> SafetyVerdict:
+        """``wall_margin``: instead of the configured one (a creep through a tight passage)."""
         X = np.asarray(X, dtype=np.float64)
         n = len(X) - 1
         dense = self._dense(X)  # (N, S, 3)
-        wall_ok = self.checker.clear(self.grid, dense.reshape(-1, 3), self.wall_margin).reshape(n, -1).all(axis=1)
+        margin = self.wall_margin if wall_margin is None else float(wall_margin)
+        wall_ok = self.checker.clear(self.grid, dense.reshape(-1, 3), margin).reshape(n, -1).all(axis=1)
         first_obs = clearance = math.inf
         if len(obstacles):
             # Obstacles against the sub-steps too: a 1.2 m/s walker crosses 0.6 m in a stage.

@@ -11,9 +11,10 @@ neighbourhood), moves forward along the heading (the base does not plan in rever
 turns in place, each checked against a configuration space per heading (the occupancy
 dilated with the rotated footprint, and with its sweep to the next heading, by OpenCV),
 with the same clearance cost as Theta*. Its path is then pulled taut (any-angle shortcuts
-that pass the exact check) so the local planners get few, long segments. When no
-(cell, heading) path exists, the planner says so instead of handing the local planner a
-route the body cannot drive.
+that pass the exact check) so the local planners get few, long segments. The search's
+poses are cell centres, so where it finds nothing on the map's cells it searches again on
+finer ones (``refine``). When no (cell, heading) path exists, the planner says so instead
+of handing the local planner a route the body cannot drive.
 
 The search itself is in :mod:`.heading_lattice`.
 """
@@ -43,6 +44,7 @@ class FootprintPathConfig:
     turn_step: float = 0.05  # rad between checked headings of an in-place turn (3 degrees: 3 cm at a 0.6 m corner)
     turn_cost: float = 0.3  # m of path a 1 rad turn costs (times 1 + the clearance cost there): turns go where there is room
     max_expansions: int = 5000000  # bound on the search's work (a 512 x 512 map has 4.2 M states)
+    refine: int = 2  # when no path is found on the map's cells, search again on cells this many times finer: an 0.8 m door centred on a cell edge leaves the 0.72 m body-with-margin no cell-centred pose at 0.1 m
 
     def __post_init__(self):
         try:
@@ -53,6 +55,8 @@ class FootprintPathConfig:
             raise ConfigError("footprint_path.margin and turn_cost must be >= 0")
         if not self.check_step > 0 or not self.turn_step > 0 or self.max_expansions < 1:
             raise ConfigError("footprint_path.check_step, turn_step and max_expansions must be > 0")
+        if not 1 <= self.refine <= 4:
+            raise ConfigError("footprint_path.refine must be 1 (off) to 4, got %r" % (self.refine,))
 
 
 class FootprintPath:
@@ -145,7 +149,7 @@ class FootprintPath:
         col of ``grid``; expansions; whether max_expansions stopped it); no states: no path.
         ``start_xy``: the robot's position; the cells whose centres surround it start too
         (a robot 5 cm off its cell's centre may fit a gap that centre does not)."""
-        pad = (grid.shape[0] - cost.shape[0]) // 2
+        pad = (grid.shape[0] - cost.shape[0]) // 2  # checked_grid pads as many cells on every side
         if pad:
             cost = np.pad(cost, pad)
             start_cell = (start_cell[0] + pad, start_cell[1] + pad)
@@ -169,6 +173,28 @@ class FootprintPath:
         states, expansions = lattice(blocked, sweep, cost.astype(np.float64), MOVES, TURNS, self.cfg.turn_cost / grid.resolution,
                              np.array(starts, np.int64), sk, gr, gc, self.cfg.max_expansions)
         return states, int(expansions), expansions >= self.cfg.max_expansions
+
+    def replan(self, grid: GridMap, cost: np.ndarray, start, start_yaw, goal):
+        """The footprint's path from ``start`` (x, y) to ``goal`` on a :meth:`checked_grid`
+        ``grid`` with the clearance ``cost`` of the original map's cells: the search at the
+        map's cells, then, where that finds none, on cells ``refine`` times finer (the
+        same squares, split; the search's poses are cell centres, so finer cells let the
+        body line up with a gap whose centre lies between two of the map's). Each level
+        from ``start_yaw``, then from any heading (the robot's own pose may be the trap:
+        too close to a wall end to turn; getting out is the local planner's and the
+        recoveries' job). Returns (path (M, 2) or None, expansions, capped)."""
+        expansions = 0
+        for factor in sorted({1, self.cfg.refine}):
+            g, c = _split(grid, cost, factor)
+            sc, gc = _cell(g, c, start), _cell(g, c, goal)
+            for yaw in ([start_yaw, None] if start_yaw is not None else [None]):
+                states, n, capped = self.search(g, c, sc, yaw, gc, start)
+                expansions += n
+                if capped:
+                    return None, expansions, True
+                if len(states):
+                    return self.taut(g, states, start, goal, yaw), expansions, False
+        return None, expansions, False
 
     def taut(self, grid: GridMap, states, start, goal, start_yaw=None) -> np.ndarray:
         """The lattice path as few segments: from each vertex, the farthest later lattice
@@ -203,3 +229,22 @@ class FootprintPath:
             out.append(pts[best])
             cur = best
         return np.array(out)
+
+
+def _cell(grid: GridMap, cost: np.ndarray, xy):
+    """(row, col) of ``xy`` among the cells of ``cost`` (the map without a checked_grid's padding)."""
+    pad = (grid.shape[0] - cost.shape[0]) // 2
+    return (int(math.floor((xy[1] - grid.origin[1]) / grid.resolution)) - pad,
+            int(math.floor((xy[0] - grid.origin[0]) / grid.resolution)) - pad)
+
+
+def _split(grid: GridMap, cost: np.ndarray, factor: int):
+    """``grid`` with each cell split into factor x factor cells of the same value (the same
+    squares), and ``cost`` likewise; the padding of a :meth:`FootprintPath.checked_grid`
+    is kept centred."""
+    if factor == 1:
+        return grid, cost
+    up = np.ones((factor, factor), np.int8)
+    data = np.kron(grid.data, up).astype(np.int8)
+    return (GridMap(data, grid.resolution / factor, grid.origin, grid.name, grid.meta),
+            np.kron(cost, np.ones((factor, factor))))

@@ -196,25 +196,17 @@ class ThetaStarPlanner(GlobalPlanner):
             if bad is not None:
                 # The circle's path asks for a turn or a slant the body cannot make: plan
                 # over (cell, heading) with the same clearance cost.
-                cost = self.clearance_cost(clearance_m)
-                xy = (float(start[0]), float(start[1]))
-                states, exp2, capped = self.footprint.search(fgrid, cost, s, start_yaw, g, xy)
-                if len(states) == 0 and start_yaw is not None and not capped:
-                    # The robot's own pose may be the trap (too close to a wall end to turn
-                    # or drive on): the route is judged from its cell at any heading, and
-                    # getting out is the local planner's and the recoveries' job.
-                    states, exp3, capped = self.footprint.search(fgrid, cost, s, None, g, xy)
-                    exp2 += exp3
-                    start_yaw = None
+                fpath, exp2, capped = self.footprint.replan(fgrid, self.clearance_cost(clearance_m),
+                                                            (float(start[0]), float(start[1])), start_yaw,
+                                                            (float(goal[0]), float(goal[1])))
                 expansions += exp2
-                if len(states) == 0:
+                if fpath is None:
                     why = ("search stopped after %d expansions" % exp2 if capped else
                            "every route is narrower than the %.2f x %.2f m footprint can drive or turn in"
                            % tuple(np.ptp(np.asarray(self.cfg.footprint_path.footprint), axis=0)))
                     return PlanResult(False, message="no footprint-feasible path: %s (the circle's path touches "
                                       "at segment %d)" % (why, bad), expansions=int(expansions))
-                path = self.footprint.taut(fgrid, states, (float(start[0]), float(start[1])),
-                                           (float(goal[0]), float(goal[1])), start_yaw)
+                path = fpath
                 note = ", footprint re-plan (segment %d touched)" % bad
         length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
         return PlanResult(True, path, length, "ok in %.3f s%s" % (time.perf_counter() - t0, note), int(expansions))

@@ -65,6 +65,19 @@ def test_a_slanted_doorway_crossing_is_replanned_for_the_body():
     assert res.cost < 1.3 * plain.cost
 
 
+def test_a_door_centred_between_two_cells_is_found_on_finer_cells():
+    """A 0.8 m doorway from x = 3.6 to 4.4 m: the body with its margins needs 0.72 m, so
+    its centre must lie within 4 cm of x = 4.0, a cell edge; the map's cell centres (3.95,
+    4.05) are 5 cm off. The search on the map's cells finds no path; the finer cells do,
+    and it is drivable."""
+    grid = _slanted_doorway(0.8)
+    coarse = _planner(footprint_path={"refine": 1}).make_plan(grid, START, GOAL)
+    assert not coarse.success and "no footprint-feasible path" in coarse.message
+    res = _planner().make_plan(grid, START, GOAL)
+    assert res.success and "footprint re-plan" in res.message
+    assert _drivable(grid, res.path, START[2], margin=0.02)
+
+
 def test_a_drivable_circle_path_is_kept():
     """Where the body can drive the circle's path (a 1.6 m doorway), it is returned as is."""
     grid = _slanted_doorway(1.6)
@@ -109,6 +122,8 @@ def test_footprint_path_config_is_validated():
         FootprintPathConfig(footprint=[[0, 0], [1, 0]])
     with pytest.raises(ConfigError, match="unknown field"):
         _planner(footprint_path={"margn": 0.1})
+    with pytest.raises(ConfigError, match="refine"):
+        FootprintPathConfig(refine=0)
 
 
 def test_a_robot_trapped_by_its_own_pose_still_gets_the_route():

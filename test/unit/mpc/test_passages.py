@@ -1,0 +1,83 @@
+"""Tight passages driven segment by segment, turning in place on the vertices (mpc/passages.py)."""
+
+import math
+
+import numpy as np
+
+from npfield_ros1.maps import GridMap
+from npfield_ros1.mpc import MPCConfig
+from npfield_ros1.mpc.execution import BaseExecution
+from npfield_ros1.mpc.passages import TightPassage
+from npfield_ros1.mpc.safety import SafetyCheck
+from npfield_ros1.planners import create_planner
+from npfield_ros1.sim import run_episode
+
+from helpers import FOLDED
+
+CFG = MPCConfig()
+
+
+def _door(width):
+    """An 8 x 8 m room split at y = 4 m by a 0.3 m wall with a door ``width`` wide centred
+    on x = 4 m (a cell edge)."""
+    data = np.zeros((80, 80), np.int8)
+    lo, hi = int(round((4.0 - width / 2) / 0.1)), int(round((4.0 + width / 2) / 0.1))
+    data[39:42, :lo] = data[39:42, hi:] = 100
+    return GridMap(data, 0.1)
+
+
+# Up at a slant to a vertex below the door, square through it, on to the far side.
+PATH = np.array([[6.0, 1.5], [4.0, 3.2], [4.0, 5.0], [2.0, 7.0]])
+
+
+def _safety(grid, x0):
+    s = SafetyCheck(FOLDED, CFG.dt, CFG.check_substeps, CFG.wall_margin, CFG.obstacle_margin, 5.0)
+    s.prepare(grid, x0[:2])
+    return s
+
+
+def test_a_passage_is_tight_only_near_a_narrow_door():
+    x0 = np.array([5.0, 2.35, 2.4, 0.3])  # 1.3 m before the vertex
+    tp = TightPassage(CFG)
+    stretch = tp.stretch(PATH, x0, _safety(_door(0.8), x0))
+    assert stretch is not None
+    np.testing.assert_allclose(stretch[:3], PATH[:3])  # from the robot's segment through the door
+    assert tp.stretch(PATH, x0, _safety(_door(1.6), x0)) is None  # room to spare
+    far = np.array([6.0, 1.5, 2.4, 0.0])
+    short = TightPassage(MPCConfig(tight_reach=1.0))
+    assert short.stretch(PATH, far, _safety(_door(0.8), far)) is None  # the door beyond the reach
+    assert TightPassage(MPCConfig(tight_room=0.0)).stretch(PATH, x0, _safety(_door(0.8), x0)) is None
+
+
+def test_the_plan_stops_on_the_vertex_and_turns_there_in_place():
+    """Rolled out from 0.25 m/s, 0.3 m before the vertex: no stage passes the vertex by
+    more than the arrival tolerance, the heading turns only once the base has stopped
+    there, and the plan then drives along the next segment."""
+    ex = BaseExecution(CFG.horizon, CFG.dt, CFG.limits)
+    h_in = math.atan2(PATH[1, 1] - PATH[0, 1], PATH[1, 0] - PATH[0, 0])
+    x0 = np.array([4.0 - 0.3 * math.cos(h_in), 3.2 - 0.3 * math.sin(h_in), h_in, 0.25])
+    stretch = PATH[:3]
+    U, k = TightPassage(CFG).plan(x0, stretch, ex, 0.25)
+    X = ex.rollout(x0, U, k)
+    along = (X[:, :2] - PATH[0]) @ (PATH[1] - PATH[0]) / np.hypot(*(PATH[1] - PATH[0]))
+    before = X[:, 2] > h_in - 0.05  # still on the incoming heading
+    assert along[before].max() <= np.hypot(*(PATH[1] - PATH[0])) + CFG.tight_arrive
+    turning = ~before & (np.abs(X[:, 2] - math.pi / 2) > CFG.tight_align)
+    assert turning.any() and np.all(np.hypot(X[turning, 0] - 4.0, X[turning, 1] - 3.2) < 2 * CFG.tight_arrive)
+    assert np.all(np.abs(X[turning, 3]) < 0.02)
+    assert X[-1, 1] > 3.3 and abs(X[-1, 0] - 4.0) < 0.02  # on through the door, on its line
+
+
+def test_a_door_the_optimised_plan_cannot_line_up_with_is_driven_on_the_path():
+    """An 0.8 m door (7 cm a side for the body) reached at a slant: the optimised plan
+    alone stops at the door, short of lining up with it; with the passage's plan the
+    robot drives through without touching and reaches the goal."""
+    grid = _door(0.8)
+    start, goal = (6.0, 1.5, 2.5), (2.0, 7.0)
+    off = run_episode(create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": {"tight_room": 0.0}}),
+                      grid, start, goal, [], FOLDED, max_time=40)
+    assert not off.success and not off.collided
+    on = run_episode(create_planner("npfield_ros1/NPFieldDynamicMLP", {}), grid, start, goal, [], FOLDED, max_time=40)
+    assert on.success, on.message
+    assert on.min_clearance_static > 0.01
+    assert "ok:passage" in on.statuses
