@@ -1,6 +1,7 @@
 """Optimisation core (CasADi): the Husky's discrete dynamics and the optimal control
 problems built on it (CIAO*'s convex-region OCP; the neural-potential SQP MPC: its
-configuration, SQP, execution model, safety check, fallbacks and control cycle in one file each).
+configuration, SQP, execution model, safety check, fallbacks, tight corners and passages and
+control cycle in one file each).
 """
 
 from npfield_ros1.mpc.config import MPCConfig
