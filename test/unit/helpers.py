@@ -9,6 +9,17 @@ FOLDED = [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]
 ARM = [[-0.5, -0.33], [0.5, -0.33], [0.5, -0.10], [1.1, -0.10], [1.1, 0.10], [0.5, 0.10], [0.5, 0.33], [-0.5, 0.33]]
 
 
+def doorway_room(width):
+    """An 8 x 8 m room (0.1 m cells) split at y = 4 m by a 0.3 m wall with a doorway
+    ``width`` wide centred on x = 4 m, a cell edge."""
+    from npfield_ros1.maps import GridMap
+
+    data = np.zeros((80, 80), np.int8)
+    lo, hi = int(round((4.0 - width / 2) / 0.1)), int(round((4.0 + width / 2) / 0.1))
+    data[39:42, :lo] = data[39:42, hi:] = 100
+    return GridMap(data, 0.1)
+
+
 def brute_inside(px, py, poly, tol=1e-9):
     """Scalar closed point-in-polygon: winding number, or within tol of an edge."""
     n = len(poly)

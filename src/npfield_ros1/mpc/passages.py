@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from npfield_ros1.geometry.path import wrap_angle
+from npfield_ros1.geometry.path import project, wrap_angle
 
 _STEP = 0.05  # m between checked poses along the path; rad through an in-place turn
 
@@ -40,8 +40,10 @@ class TightPassage:
         seg = np.diff(path, axis=0)
         seg_len = np.hypot(seg[:, 0], seg[:, 1])
         cum = np.concatenate([[0.0], np.cumsum(seg_len)])
-        i0 = _segment_at(path, x0[:2])
-        s0 = _arc(path, cum, i0, x0[:2])
+        s0 = project(path, x0[:2])
+        # The segment holding the projection; at a vertex the one ending there (a robot in
+        # the outside of a corner projects onto the vertex from both).
+        i0 = min(max(int(np.searchsorted(cum, s0, side="left")) - 1, 0), len(seg) - 1)
         heads = np.arctan2(seg[:, 1], seg[:, 0])
         poses = []
         i = i0
@@ -84,13 +86,16 @@ class TightPassage:
             along = float(np.dot(s[:2] - a_pt, u))
             to_end = d_seg - along
             e_head = math.remainder(h_seg - s[2], 2 * math.pi)
-            if along < c.tight_arrive and abs(e_head) > c.tight_align and np.hypot(*(s[:2] - a_pt)) < 2 * c.tight_arrive:
+            on_vertex = along < c.tight_arrive and np.hypot(*(s[:2] - a_pt)) < 2 * c.tight_arrive
+            if on_vertex and abs(e_head) > c.tight_align:
                 w, acc = e_head / dt, _stop(s[3], 0.0, lim.a_max, dt)  # on the vertex: turn in place first
             else:
                 tgt = a_pt + u * min(max(along, 0.0) + c.follow_lookahead, d_seg)
                 d = tgt - s[:2]
                 # Close to the vertex its bearing swings: hold the segment's heading there.
-                e = math.remainder(math.atan2(d[1], d[0]) - s[2], 2 * math.pi) if np.hypot(*d) > 2 * c.tight_arrive else e_head
+                e = e_head
+                if np.hypot(*d) > 2 * c.tight_arrive:
+                    e = math.remainder(math.atan2(d[1], d[0]) - s[2], 2 * math.pi)
                 w = e / dt
                 v_t = speed * max(0.0, math.cos(e)) ** 2
                 last = seg == len(stretch) - 2  # the MPC takes over past the stretch: no stop there
@@ -118,23 +123,6 @@ def _approach(v: float, v_t: float, d: float, a_max: float, dt: float) -> float:
         return _stop(v, max(d, 0.0), a_max, dt)
     v_next = max(0.0, min(v_t, d / dt - 0.5 * v))
     return max(-a_max, min(a_max, (v_next - v) / dt))
-
-
-def _segment_at(path, xy) -> int:
-    """The segment nearest ``xy`` (the first of equals)."""
-    a, b = path[:-1], path[1:]
-    d = b - a
-    L2 = np.maximum((d ** 2).sum(axis=1), 1e-18)
-    t = np.clip(((xy - a) * d).sum(axis=1) / L2, 0.0, 1.0)
-    dist = np.hypot(*(a + t[:, None] * d - xy).T)
-    return int(np.argmin(dist))
-
-
-def _arc(path, cum, i, xy) -> float:
-    d = path[i + 1] - path[i]
-    L = float(np.hypot(*d))
-    t = float(np.clip(np.dot(xy - path[i], d) / max(L * L, 1e-18), 0.0, 1.0))
-    return float(cum[i] + t * L)
 
 
 def _done(s, stretch, seg, arrive: float) -> bool:

@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 
-from npfield_ros1.maps import GridMap
 from npfield_ros1.mpc import MPCConfig
 from npfield_ros1.mpc.execution import BaseExecution
 from npfield_ros1.mpc.passages import TightPassage
@@ -12,18 +11,9 @@ from npfield_ros1.mpc.safety import SafetyCheck
 from npfield_ros1.planners import create_planner
 from npfield_ros1.sim import run_episode
 
-from helpers import FOLDED
+from helpers import FOLDED, doorway_room
 
 CFG = MPCConfig()
-
-
-def _door(width):
-    """An 8 x 8 m room split at y = 4 m by a 0.3 m wall with a door ``width`` wide centred
-    on x = 4 m (a cell edge)."""
-    data = np.zeros((80, 80), np.int8)
-    lo, hi = int(round((4.0 - width / 2) / 0.1)), int(round((4.0 + width / 2) / 0.1))
-    data[39:42, :lo] = data[39:42, hi:] = 100
-    return GridMap(data, 0.1)
 
 
 # Up at a slant to a vertex below the door, square through it, on to the far side.
@@ -36,17 +26,17 @@ def _safety(grid, x0):
     return s
 
 
-def test_a_passage_is_tight_only_near_a_narrow_door():
+def test_a_passage_is_tight_only_near_a_narrowdoorway_room():
     x0 = np.array([5.0, 2.35, 2.4, 0.3])  # 1.3 m before the vertex
     tp = TightPassage(CFG)
-    stretch = tp.stretch(PATH, x0, _safety(_door(0.8), x0))
+    stretch = tp.stretch(PATH, x0, _safety(doorway_room(0.8), x0))
     assert stretch is not None
     np.testing.assert_allclose(stretch[:3], PATH[:3])  # from the robot's segment through the door
-    assert tp.stretch(PATH, x0, _safety(_door(1.6), x0)) is None  # room to spare
+    assert tp.stretch(PATH, x0, _safety(doorway_room(1.6), x0)) is None  # room to spare
     far = np.array([6.0, 1.5, 2.4, 0.0])
     short = TightPassage(MPCConfig(tight_reach=1.0))
-    assert short.stretch(PATH, far, _safety(_door(0.8), far)) is None  # the door beyond the reach
-    assert TightPassage(MPCConfig(tight_room=0.0)).stretch(PATH, x0, _safety(_door(0.8), x0)) is None
+    assert short.stretch(PATH, far, _safety(doorway_room(0.8), far)) is None  # the door beyond the reach
+    assert TightPassage(MPCConfig(tight_room=0.0)).stretch(PATH, x0, _safety(doorway_room(0.8), x0)) is None
 
 
 def test_the_plan_stops_on_the_vertex_and_turns_there_in_place():
@@ -72,7 +62,7 @@ def test_a_door_the_optimised_plan_cannot_line_up_with_is_driven_on_the_path():
     """An 0.8 m door (7 cm a side for the body) reached at a slant: the optimised plan
     alone stops at the door, short of lining up with it; with the passage's plan the
     robot drives through without touching and reaches the goal."""
-    grid = _door(0.8)
+    grid = doorway_room(0.8)
     start, goal = (6.0, 1.5, 2.5), (2.0, 7.0)
     off = run_episode(create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": {"tight_room": 0.0}}),
                       grid, start, goal, [], FOLDED, max_time=40)

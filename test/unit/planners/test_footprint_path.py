@@ -12,6 +12,8 @@ from npfield_ros1.planners import create_planner
 from npfield_ros1.planners.footprint_path import FootprintPathConfig
 from npfield_ros1.potential import FootprintChecker
 
+from helpers import doorway_room
+
 HUSKY = [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]]
 
 
@@ -37,22 +39,13 @@ def _drivable(grid, path, start_yaw, margin=0.0):
     return bool(checker.clear(grid, np.array(poses), margin).all())
 
 
-def _slanted_doorway(width):
-    """An 8 x 8 m room split at y = 4 m by a 0.3 m wall with a doorway ``width`` wide at
-    x = 4 m; start and goal diagonal to it, so the circle's path crosses it at a slant."""
-    data = np.zeros((80, 80), np.int8)
-    lo, hi = int(round((4.0 - width / 2) / 0.1)), int(round((4.0 + width / 2) / 0.1))
-    data[39:42, :lo] = data[39:42, hi:] = 100
-    return GridMap(data, 0.1)
-
-
-START, GOAL = (1.5, 1.0, 0.0), (6.5, 7.0)
+START, GOAL = (1.5, 1.0, 0.0), (6.5, 7.0)  # diagonal to the doorway: the circle's path crosses it at a slant
 
 
 def test_a_slanted_doorway_crossing_is_replanned_for_the_body():
     """Through a 0.9 m doorway the 0.66 m circle can cross at a slant, the 1.0 m long body
     cannot: the footprint-aware plan drives through it (checked here independently)."""
-    grid = _slanted_doorway(0.9)
+    grid = doorway_room(0.9)
     plain = _planner(footprint_path={"enabled": False}).make_plan(grid, START, GOAL)
     assert plain.success and not _drivable(grid, plain.path, START[2])  # the circle's path is not drivable
     res = _planner().make_plan(grid, START, GOAL)
@@ -70,7 +63,7 @@ def test_a_door_centred_between_two_cells_is_found_on_finer_cells():
     its centre must lie within 4 cm of x = 4.0, a cell edge; the map's cell centres (3.95,
     4.05) are 5 cm off. The search on the map's cells finds no path; the finer cells do,
     and it is drivable."""
-    grid = _slanted_doorway(0.8)
+    grid = doorway_room(0.8)
     coarse = _planner(footprint_path={"refine": 1}).make_plan(grid, START, GOAL)
     assert not coarse.success and "no footprint-feasible path" in coarse.message
     res = _planner().make_plan(grid, START, GOAL)
@@ -80,7 +73,7 @@ def test_a_door_centred_between_two_cells_is_found_on_finer_cells():
 
 def test_a_drivable_circle_path_is_kept():
     """Where the body can drive the circle's path (a 1.6 m doorway), it is returned as is."""
-    grid = _slanted_doorway(1.6)
+    grid = doorway_room(1.6)
     plain = _planner(footprint_path={"enabled": False}).make_plan(grid, START, GOAL)
     res = _planner().make_plan(grid, START, GOAL)
     assert res.success and "re-plan" not in res.message
@@ -92,8 +85,8 @@ def test_no_footprint_feasible_path_is_reported_early():
     with its margin does not, and there is no other way: a failed plan that says why,
     well before a controller would time out (timed after a first re-plan has compiled the
     search and made the kernels, once per process)."""
-    _planner().make_plan(_slanted_doorway(0.9), START, GOAL)
-    grid = _slanted_doorway(0.7)
+    _planner().make_plan(doorway_room(0.9), START, GOAL)
+    grid = doorway_room(0.7)
     assert _planner(footprint_path={"enabled": False}).make_plan(grid, START, GOAL).success
     t0 = time.perf_counter()
     res = _planner().make_plan(grid, START, GOAL)
