@@ -52,6 +52,10 @@ class MPCConfig:
     tight_speed: float = 0.25  # m/s at most: stopping on a vertex within a stage at a_max
     tight_arrive: float = 0.02  # m from a vertex that counts as on it
     tight_align: float = 0.03  # rad: turning in place on a vertex until the body points this close along the next segment
+    # A plan that stands still before a drivable path (mpc/passages.py, StallWatch).
+    stall_time: float = 2.0  # s of standing plans before the path is followed (0: never); a crossing walker is waited for longer by its check
+    stall_distance: float = 1.0  # m of path followed then: past a gap in front of the robot
+    stall_progress: float = 0.05  # m the plan's first 1.5 s move under which it stands still
     follow_lookahead: float = 0.3  # m: the path-following fallback's pure-pursuit point (0: no such fallback); short, so it cuts no corner the body cannot
     # Stopped with a wall in every plan's way for stuck_time: back straight off (0: never);
     # a body stopped nose-in at a wall end can neither turn nor drive on.
@@ -88,12 +92,13 @@ class MPCConfig:
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
                self.walker_clearance, self.walker_range, self.still_speed, self.align_angle, self.corner_angle,
                self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance, self.follow_lookahead,
-               self.evade_commit, self.evade_hold, self.tight_room, self.tight_reach, self.tight_margin) < 0 \
+               self.evade_commit, self.evade_hold, self.tight_room, self.tight_reach, self.tight_margin, self.stall_time) < 0 \
                 or not self.tight_speed > 0 or not self.tight_arrive > 0 or not self.tight_align > 0 \
+                or not self.stall_distance > 0 or not self.stall_progress > 0 \
                 or self.check_substeps < 1 or not self.corner_yaw_rate > 0 or not self.back_off_speed > 0:
             raise ConfigError("mpc: the margins, walker terms, corner and tight-passage terms and evade_reverse_speed "
                               "must be >= 0, check_substeps >= 1, corner_yaw_rate, back_off_speed, tight_speed, "
-                              "tight_arrive and tight_align > 0")
+                              "tight_arrive, tight_align, stall_distance and stall_progress > 0")
         try:
             self.escape_limits()
         except ConfigError as e:

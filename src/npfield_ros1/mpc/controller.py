@@ -22,7 +22,7 @@ from npfield_ros1.mpc.corners import CornerTurns
 from npfield_ros1.mpc.errors import MPCError
 from npfield_ros1.mpc.execution import BaseExecution
 from npfield_ros1.mpc.fallbacks import ExecutedPlan, Fallbacks
-from npfield_ros1.mpc.passages import TightPassage
+from npfield_ros1.mpc.passages import StallWatch, TightPassage
 from npfield_ros1.mpc.safety import SafetyCheck
 from npfield_ros1.mpc.sqp import GaussNewtonSQP, SQPResult
 from npfield_ros1.mpc.walkers import as_planned, cautious_speed, obstacle_ahead, walker_discs
@@ -53,6 +53,7 @@ class NPFieldMPC:
                                   cfg.walker_speed_margin)
         self.corners = CornerTurns(cfg)
         self.passage = TightPassage(cfg)
+        self.stall = StallWatch(cfg)
         self.fallbacks = Fallbacks(cfg, self.exec, self.safety, self.escape)
         self.stuck_since = None  # clock time since which the robot has stood with a wall in every plan's way
         self.evading_since = None  # clock time at which the evasion being executed was chosen
@@ -124,7 +125,7 @@ class NPFieldMPC:
             self.detour = None
         ref_main = ref if self.detour is None else self._shifted(ref, self.detour[1])
         walkers = walker_discs(c, x0, obstacles)
-        tight = self._tight_plan(x0, path, obstacles, t)
+        tight = self._path_plan(x0, path, obstacles, t)
         if tight is None:
             sol = self.sqp.solve(x0, ref_main, ctx, window, U0, walkers=walkers)
         else:
@@ -174,6 +175,13 @@ class NPFieldMPC:
                 known["shifted_previous"] = (Xe, ve)
                 if ve.safe and ve.clearance >= verdict.clearance:
                     fallback = "evading"
+        if fallback is None and tight is None and self.stall.follow(x0, X, path, t):
+            follow = self._path_plan(x0, path, obstacles, t, tight_only=False)
+            if follow is None:
+                self.stall.reset()  # the optimised plan decides; the clock restarts
+            else:
+                (U, X), verdict = follow
+                vals, status = self.sqp.potential_values(ctx, X, window), "ok:follow"
         # Standing with a wall in the optimised plan's way: how long (for the back-off).
         blocked = fallback is not None and verdict is not None and not verdict.wall_clear and abs(x0[3]) < 0.05
         self.stuck_since = (self.stuck_since if self.stuck_since is not None else t) if blocked else None
@@ -206,19 +214,20 @@ class NPFieldMPC:
         }
         return u0, X, info
 
-    def _tight_plan(self, x0, path, obstacles, t):
-        """In a tight passage (:mod:`.passages`), its plan when that checks safe: ((U, X),
-        verdict); else None. Not during an evasion's commitment (that goes on first)."""
+    def _path_plan(self, x0, path, obstacles, t, tight_only=True):
+        """The path driven segment by segment (:mod:`.passages`) when that checks safe:
+        ((U, X), verdict); else None. ``tight_only``: only in a tight passage, checked with
+        its margin. Not during an evasion's commitment (that goes on first)."""
         c = self.cfg
         if self.evading_since is not None and t - self.evading_since < c.evade_commit:
             return None
-        stretch = self.passage.stretch(path, x0, self.safety)
+        stretch = self.passage.stretch(path, x0, self.safety, tight_only)
         if stretch is None:
             return None
         speed = min(c.tight_speed, cautious_speed(c, x0, obstacles))
         U, k = self.passage.plan(x0, stretch, self.exec, speed)
         X = self.exec.rollout(x0, U, k)
-        verdict = self.safety.check(X, obstacles, wall_margin=c.tight_margin)
+        verdict = self.safety.check(X, obstacles, wall_margin=c.tight_margin if tight_only else None)
         if not verdict.safe:
             return None
         return (U, X), verdict
@@ -239,3 +248,4 @@ class NPFieldMPC:
 
     def reset(self):
         self.plan = self.prev_X = self.detour = self.stuck_since = self.evading_since = None
+        self.stall.reset()

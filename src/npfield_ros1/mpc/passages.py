@@ -29,13 +29,14 @@ class TightPassage:
         self.cfg = cfg
 
     # -- is there one ahead ---------------------------------------------------------------
-    def stretch(self, path, x0, safety):
+    def stretch(self, path, x0, safety, tight_only=True):
         """The path (M, 2) from the robot's segment to the end of the last segment within
         tight_reach, when the footprint driven along it (at each segment's heading, turning
         in place at the vertices) comes within tight_room of the map's cells somewhere
-        ahead; else None. ``safety`` is the cycle's prepared :class:`SafetyCheck`."""
+        ahead (or whatever the room, ``tight_only`` false); else None. ``safety`` is the
+        cycle's prepared :class:`SafetyCheck`."""
         c = self.cfg
-        if c.tight_room <= 0 or c.tight_reach <= 0 or len(path) < 2:
+        if (tight_only and c.tight_room <= 0) or c.tight_reach <= 0 or len(path) < 2:
             return None
         seg = np.diff(path, axis=0)
         seg_len = np.hypot(seg[:, 0], seg[:, 1])
@@ -62,8 +63,7 @@ class TightPassage:
             i += 1
         if not poses:
             return None
-        poses = np.vstack(poses)
-        if safety.checker.clear(safety.grid, poses, c.tight_room).all():
+        if tight_only and safety.checker.clear(safety.grid, np.vstack(poses), c.tight_room).all():
             return None
         return path[i0:min(i + 1, len(path))]
 
@@ -104,6 +104,48 @@ class TightPassage:
             U[k] = (acc, w)
             s = ex.segment(s, acc, w, dt, lim.v_min, lim.v_max)
         return U, n
+
+
+class StallWatch:
+    """The optimised plan standing still in front of a path the body can drive.
+
+    Before a gap the walls on both sides push the plan back harder than the reference
+    pulls at a crawl (the people speed next to a standing person): the SQP's optimum is to
+    wait, its plan moves only in the last stages, and the next cycle's optimum is the same.
+    Nothing is unsafe, so no fallback runs. After ``stall_time`` of such plans the path is
+    followed as through a tight passage (:meth:`TightPassage.plan`), checked like every
+    plan, for ``stall_distance`` along it; then the optimised plan takes over again.
+    """
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.since = None  # clock time since which the plans stand still
+        self.start = None  # arc length at which following began; None: not following
+
+    def reset(self):
+        self.since = self.start = None
+
+    def follow(self, x0, X, path, t) -> bool:
+        """Whether to follow the path this cycle, given the optimised plan's states X."""
+        c = self.cfg
+        if c.stall_time <= 0 or len(path) < 2:
+            return False
+        s = project(path, x0[:2])
+        remaining = float(np.hypot(*np.diff(path, axis=0).T).sum()) - s
+        if self.start is not None:
+            if s - self.start < c.stall_distance and remaining > c.stall_progress:
+                return True
+            self.reset()
+        # Standing, and the plan's first three stages (1.5 s) go nowhere either.
+        still = abs(x0[3]) < 0.05 and np.hypot(*(X[min(3, len(X) - 1), :2] - X[0, :2])) < c.stall_progress
+        if not still or remaining <= c.stall_distance / 2:
+            self.since = None
+            return False
+        self.since = t if self.since is None else self.since
+        if t - self.since < c.stall_time:
+            return False
+        self.start = s
+        return True
 
 
 def _stop(v: float, d: float, a_max: float, dt: float) -> float:

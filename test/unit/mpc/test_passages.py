@@ -1,12 +1,14 @@
-"""Tight passages driven segment by segment, turning in place on the vertices (mpc/passages.py)."""
+"""Tight passages driven segment by segment, turning in place on the vertices, and plans
+that stand still before a drivable path (mpc/passages.py)."""
 
 import math
 
 import numpy as np
 
+from npfield_ros1.geometry import MovingObstacle
 from npfield_ros1.mpc import MPCConfig
 from npfield_ros1.mpc.execution import BaseExecution
-from npfield_ros1.mpc.passages import TightPassage
+from npfield_ros1.mpc.passages import StallWatch, TightPassage
 from npfield_ros1.mpc.safety import SafetyCheck
 from npfield_ros1.planners import create_planner
 from npfield_ros1.sim import run_episode
@@ -60,14 +62,59 @@ def test_the_plan_stops_on_the_vertex_and_turns_there_in_place():
 
 def test_a_door_the_optimised_plan_cannot_line_up_with_is_driven_on_the_path():
     """An 0.8 m door (7 cm a side for the body) reached at a slant: the optimised plan
-    alone stops at the door, short of lining up with it; with the passage's plan the
+    alone (the stall watch off too) stops at the door, short of lining up with it; with the passage's plan the
     robot drives through without touching and reaches the goal."""
     grid = doorway_room(0.8)
     start, goal = (6.0, 1.5, 2.5), (2.0, 7.0)
-    off = run_episode(create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": {"tight_room": 0.0}}),
+    off = run_episode(create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": {"tight_room": 0.0, "stall_time": 0.0}}),
                       grid, start, goal, [], FOLDED, max_time=40)
     assert not off.success and not off.collided
     on = run_episode(create_planner("npfield_ros1/NPFieldDynamicMLP", {}), grid, start, goal, [], FOLDED, max_time=40)
     assert on.success, on.message
     assert on.min_clearance_static > 0.01
     assert "ok:passage" in on.statuses
+
+
+def _plan_states(x0, step):
+    """(N+1, 4) states advancing ``step`` m per stage along +x from x0."""
+    X = np.tile(np.asarray(x0, float), (CFG.horizon + 1, 1))
+    X[:, 0] += step * np.arange(CFG.horizon + 1)
+    return X
+
+
+def test_the_stall_watch_follows_after_stall_time_of_standing_plans_for_stall_distance():
+    path = np.array([[0.0, 0.0], [5.0, 0.0]])
+    w = StallWatch(CFG)
+    x0 = np.array([1.0, 0.0, 0.0, 0.0])
+    assert not w.follow(x0, _plan_states(x0, 0.0), path, 10.0)
+    assert not w.follow(x0, _plan_states(x0, 0.0), path, 10.0 + CFG.stall_time - 0.1)
+    assert w.follow(x0, _plan_states(x0, 0.0), path, 10.0 + CFG.stall_time)
+    moved = np.array([1.0 + CFG.stall_distance - 0.1, 0.0, 0.0, 0.2])  # following, whatever the plan does
+    assert w.follow(moved, _plan_states(moved, 0.2), path, 20.0)
+    done = np.array([1.0 + CFG.stall_distance + 0.05, 0.0, 0.0, 0.2])
+    assert not w.follow(done, _plan_states(done, 0.2), path, 21.0)
+    # A plan that moves, or one already at the goal, is no stall.
+    w.reset()
+    for t in (0.0, 5.0):
+        assert not w.follow(x0, _plan_states(x0, 0.1), path, t)
+    near_goal = np.array([4.7, 0.0, 0.0, 0.0])
+    for t in (0.0, 5.0):
+        assert not w.follow(near_goal, _plan_states(near_goal, 0.0), path, t)
+    assert not StallWatch(MPCConfig(stall_time=0.0)).follow(x0, _plan_states(x0, 0.0), path, 0.0)
+
+
+def test_a_plan_held_before_a_wide_door_by_a_standing_person_follows_the_path_through():
+    """A 1.3 m door reached at a slant, a person standing 1.7 m beside it: next to a person
+    the reference asks for a crawl, the walls at the door push back harder, and the
+    optimised plan stops short of the door for good; after stall_time of that the path is
+    followed through, clear of walls and person, to the goal."""
+    grid = doorway_room(1.3)
+    start, goal = (3.0, 1.5, 1.0), (4.0, 6.5)
+    person = [MovingObstacle(5.6, 4.6, 0.0, 0.0, 0.0)]
+    off = run_episode(create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": {"stall_time": 0.0}}),
+                      grid, start, goal, person, FOLDED, max_time=25)
+    assert not off.success and not off.collided and off.trajectory[-1, 2] < 3.5  # short of the door
+    on = run_episode(create_planner("npfield_ros1/NPFieldDynamicMLP", {}), grid, start, goal, person, FOLDED,
+                     max_time=40)
+    assert on.success and not on.collided, on.message
+    assert "ok:follow" in on.statuses
