@@ -38,6 +38,7 @@ class MPCConfig:
     people_speed: float = 0.1  # m/s desired next to a tracked person: one can step out at 1.4 m/s, and a crawl leaves the escapes time
     people_near: float = 1.5  # m centre to centre: people_speed at or below this
     people_far: float = 3.0  # m: the full speed from this distance on (linear between)
+    people_behind: float = 0.5  # m behind the robot's centre (its half-length) from which people no longer slow it
     check_substeps: int = 5  # samples per stage in the safety check (0.1 s at dt 0.5)
     align_angle: float = 0.35  # rad: a blocked plan this far off the path heading tries turning onto it in place first
     # Tight corners (mpc/corners.py): the reference stops at the vertex and turns there.
@@ -90,9 +91,10 @@ class MPCConfig:
         if min(self.w_pos, self.w_heading, self.w_speed, self.w_a, self.w_w, self.w_obstacle) < 0:
             raise ConfigError("mpc weights must be >= 0")
         if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
-               self.walker_clearance, self.walker_range, self.still_speed, self.align_angle, self.corner_angle,
-               self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance, self.follow_lookahead,
-               self.evade_commit, self.evade_hold, self.tight_room, self.tight_reach, self.tight_margin, self.stall_time) < 0 \
+               self.walker_clearance, self.walker_range, self.still_speed, self.people_behind, self.align_angle,
+               self.corner_angle, self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance,
+               self.follow_lookahead, self.evade_commit, self.evade_hold, self.tight_room, self.tight_reach,
+               self.tight_margin, self.stall_time) < 0 \
                 or not self.tight_speed > 0 or not self.tight_arrive > 0 or not self.tight_align > 0 \
                 or not self.stall_distance > 0 or not self.stall_progress > 0 \
                 or self.check_substeps < 1 or not self.corner_yaw_rate > 0 or not self.back_off_speed > 0:

@@ -46,10 +46,14 @@ def as_planned(cfg: MPCConfig, obstacles: ObstacleSet) -> ObstacleSet:
 
 
 def cautious_speed(cfg: MPCConfig, x0, obstacles: ObstacleSet) -> float:
-    """The desired speed, lowered next to tracked people: a standing person can step
-    out at walking speed, and a slow robot can stop or back off in the time left."""
+    """The desired speed, lowered next to tracked people ahead or beside: a standing
+    person can step out at walking speed, and a slow robot can stop or back off in the
+    time left. People more than people_behind behind the robot do not count: driving on
+    opens the gap to them, and a crawl only lets them close it."""
     c = cfg
-    d = min((math.hypot(o.x - x0[0], o.y - x0[1]) for o in obstacles.obstacles), default=math.inf)
+    h = (math.cos(x0[2]), math.sin(x0[2]))
+    d = min((math.hypot(o.x - x0[0], o.y - x0[1]) for o in obstacles.obstacles
+             if (o.x - x0[0]) * h[0] + (o.y - x0[1]) * h[1] >= -c.people_behind), default=math.inf)
     if d >= c.people_far:
         return c.speed
     f = max(0.0, d - c.people_near) / max(c.people_far - c.people_near, 1e-9)

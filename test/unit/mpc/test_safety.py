@@ -144,6 +144,10 @@ def test_the_desired_speed_drops_next_to_a_person_and_recovers_away_from_them(mp
     assert at(c.people_near - 0.1) == pytest.approx(c.people_speed)
     assert c.people_speed < at(0.5 * (c.people_near + c.people_far)) < c.speed
     assert at(c.people_far + 0.1) == c.speed == cautious_speed(mpc.cfg, x0, ObstacleSet())
+    # Passed: a person 1 m behind the robot, beside its track, no longer slows it.
+    behind = ObstacleSet([MovingObstacle(2.0, 3.0 + c.people_near - 0.1, 0.0, 0.0, 0.0)])
+    assert cautious_speed(mpc.cfg, x0, behind) == c.speed
+    assert cautious_speed(MPCConfig(people_behind=2.0), x0, behind) < c.speed
 
 
 def test_an_escape_uses_the_base_limits_where_the_comfort_limits_are_too_slow(mpc):
