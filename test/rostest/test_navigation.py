@@ -312,14 +312,15 @@ class TestNavigation(unittest.TestCase):
             upd_pub.publish(bad_upd)
         self.assertIsNotNone(rejected.wait(lambda m: m.data >= 2, timeout=1.0), "malformed input not counted")
 
-        # make_plan: a plan to a free cell, none into a wall.
+        # make_plan: a plan to a free cell, none into a wall. The cell is 2 m off every
+        # walker's track: a walker the global costmap marks there puts the goal in an obstacle.
         make_plan = rospy.ServiceProxy("/move_base/make_plan", GetPlan)
         start, far = PoseStamped(), PoseStamped()
         far.header.frame_id = "map"
-        far.pose.position.x, far.pose.position.y, far.pose.orientation.w = 9.0, 3.0, 1.0
+        far.pose.position.x, far.pose.position.y, far.pose.orientation.w = 3.0, 2.0, 1.0
         plan = make_plan(start, far, 0.0).plan
         self.assertGreater(len(plan.poses), 1)
-        self.assertAlmostEqual(plan.poses[-1].pose.position.x, 9.0, places=3)
+        self.assertAlmostEqual(plan.poses[-1].pose.position.x, 3.0, places=3)
         rospy.ServiceProxy("/move_base/clear_costmaps", Empty)()
 
         # An in-wall goal (the hall's south wall, y 0.2-0.5 m), one outside the map, and one
@@ -337,13 +338,14 @@ class TestNavigation(unittest.TestCase):
         self.assertIn("no plan within planner_patience", text)
         rospy.loginfo("navigation: unreachable goal aborted: %s" % text)
 
-        # Preempt: a second goal replaces the first, which ends PREEMPTED.
+        # Preempt: a second goal replaces the first, which ends PREEMPTED (both goals off
+        # the walkers' tracks, as above).
         first = actionlib.SimpleActionClient("move_base", MoveBaseAction)
         first.wait_for_server(rospy.Duration(5.0))
-        first.send_goal(move_base_goal(9.0, 9.0, 0.0))
+        first.send_goal(move_base_goal(3.0, 10.0, 0.0))
         self.assertIsNotNone(self.cmd.wait(lambda m: abs(m.linear.x) > 0.05 or abs(m.angular.z) > 0.05,
                                            timeout=20.0), "the robot never moved for the first goal")
-        self.client.send_goal(move_base_goal(9.0, 3.0, 0.0))
+        self.client.send_goal(move_base_goal(3.0, 2.0, 0.0))
         self.assertTrue(first.wait_for_result(rospy.Duration(5.0)))
         self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)
         self.assertIsNotNone(self.cmd.wait(lambda m: abs(m.linear.x) > 0.05, timeout=20.0))
