@@ -402,7 +402,14 @@ class TestNavigation(unittest.TestCase):
                     st.name.endswith("navigation") and pred(st) for st in a.status)
             return ok
 
-        self.client.send_goal(move_base_goal(7.0, 2.0, 0.0))
+        # The simulated SLAM map grows as the laser sees past the walkers: a goal sent before
+        # it has seen (7, 2) is ABORTED as lying in unknown space, so it is sent again then.
+        goal, end = move_base_goal(7.0, 2.0, 0.0), time.time() + 30.0
+        self.client.send_goal(goal)
+        while (time.time() < end and self.client.wait_for_result(rospy.Duration(1.0))
+               and "unknown space" in self.client.get_goal_status_text()):
+            time.sleep(1.0)
+            self.client.send_goal(goal)
         moved = self.cmd.wait(lambda m: abs(m.linear.x) > 0.05, timeout=30.0)
         with self.stats.lock:
             self.assertIsNotNone(moved, "the robot never moved (goal state %d: %s); states:\n%s" % (
