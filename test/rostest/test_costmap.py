@@ -151,8 +151,13 @@ class TestCostmap(unittest.TestCase):
         g = self.glob.wait(lambda c: (c.info.width, c.info.height) == (m.info.width, m.info.height), timeout=20.0)
         self.assertIsNotNone(g, "the global costmap never took the static map's size")
         self.assertEqual(g.header.frame_id, "map")
-        v, mv = _values(g), _values(m)
-        self.assertTrue(np.all(v[mv >= 65] == 100))  # walls lethal
+
+        def covers(c):  # every wall of a map it was given lethal (the map grows as the robot sees)
+            v = _values(c)
+            return any(_values(mm).shape == v.shape and np.all(v[_values(mm) >= 65] == 100) for mm in list(self.map.msgs))
+        g = self.glob.wait(covers, timeout=20.0)
+        self.assertIsNotNone(g, "no global costmap marks every wall of a map it was given as lethal")
+        v = _values(g)
         self.assertTrue(np.any((v > 0) & (v < 99)))  # inflated around them
 
     def test_malformed_input_is_rejected_and_counted(self):
