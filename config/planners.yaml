@@ -18,7 +18,7 @@ npfield_ros1/NPFieldDynamicMLP: &npfield
   model: ""                    # empty: the shipped models/<variant>.pt
   threads: 1                   # measured (benchmarks/bench_threads.py): 2 gain <15 % quiet and triple p95 next to SLAM
   control_period: 0.1
-  mpc:
+  mpc: &npfield_mpc
     horizon: 10
     dt: 0.5
     speed: 0.4
@@ -28,7 +28,13 @@ npfield_ros1/NPFieldDynamicMLP: &npfield
     rti_iterations: 2
     qp_solver: daqp
 npfield_ros1/NPFieldStaticMLP: *npfield
-npfield_ros1/NPFieldGPT: *npfield
+npfield_ros1/NPFieldGPT:
+  <<: *npfield
+  mpc:
+    <<: *npfield_mpc
+    # One SQP step per cycle (the classic real-time iteration): a GPT step costs three of
+    # an MLP's, and a second one bought no success on the tuning sets (README, GPT speed)
+    rti_iterations: 1
 
 npfield_ros1/MPPI:
   mppi: {samples: 1000, horizon: 20, dt: 0.25, speed: 0.4, threads: 1}  # threads: as above

@@ -31,7 +31,7 @@ class NavigatedPlanner:
             self.nav.set_goal(self.goal, world.t)
             self._pending = False
         cmd, st = self.nav.step(world.t, (state.x, state.y, state.theta), (state.v, state.w), world.grid, world.grid,
-                                world.obstacles)
+                                world.obstacles, delay=world.delay)
         info = dict(st.info)
         if st.state == RECOVERING:
             info["status"] = "recovery:" + (self.nav.behavior.name if self.nav.behavior is not None else "")

@@ -186,12 +186,13 @@ class NPFieldMPC:
         blocked = fallback is not None and verdict is not None and not verdict.wall_clear and abs(x0[3]) < 0.05
         self.stuck_since = (self.stuck_since if self.stuck_since is not None else t) if blocked else None
         u0 = U[0].copy()
-        limits = None
+        limits, v_bounds = None, None
         t_fb = time.perf_counter()
         plan = ExecutedPlan(U, n, t)  # what the next cycle continues from
         if fallback is not None:
             fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref, path, known)
             U, X, u0, limits, plan, status, verdict = fb.U, fb.X, fb.u0, fb.limits, fb.plan, fb.status, fb.verdict
+            v_bounds = fb.v_bounds
             # info describes the plan executed, not the optimised one it replaced.
             vals = self.sqp.potential_values(ctx, X, window)
         t_fb = time.perf_counter() - t_fb
@@ -209,7 +210,7 @@ class NPFieldMPC:
             "time_check": t_end - t_solve,  # safety check, detour candidates and fallbacks
             "time_detour": t_detour, "time_fallback": t_fb,
             "time_total": t_end - t_start, "safe": verdict.safe, "wall_clear": verdict.wall_clear,
-            "min_obstacle_distance": verdict.min_obstacle_distance, "limits": limits,
+            "min_obstacle_distance": verdict.min_obstacle_distance, "limits": limits, "v_bounds": v_bounds,
             "potential": vals.tolist(), "reference": ref, "window_origin": window.origin.tolist(),
         }
         return u0, X, info

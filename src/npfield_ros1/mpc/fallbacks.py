@@ -20,6 +20,9 @@ class Fallback:
     plan: object  # the ExecutedPlan the next cycle continues from; None: the current one goes on
     status: str  # "<reason>:<fallback name>"
     verdict: object  # its SafetyVerdict
+    # (lo, hi) m/s the speed sent now stays within: a plan braking past its stages stops
+    # at 0, where a_max over a control period would send it the other way
+    v_bounds: tuple = (-float("inf"), float("inf"))
 
 
 @dataclass
@@ -30,6 +33,14 @@ class ExecutedPlan:
     n_plan: int  # its first n_plan stages are plan controls; the base brakes after them
     t0: float  # clock time at which its stage 0 began
     limits: object = None  # DiffDriveLimits it executes within (None: the planner's; an escape's own)
+
+
+def iter_growing(items):
+    """Iterate over a list that the loop body may append to."""
+    i = 0
+    while i < len(items):
+        yield items[i]
+        i += 1
 
 
 class Fallbacks:
@@ -84,13 +95,21 @@ class Fallbacks:
                     for name, Ue, k in ex.evasions(self.escape)]
         chosen, best_key, safe_escapes, held = None, None, [], None
         escaping = plan is not None and plan.limits is self.escape
-        for cand in candidates + evasions:
+        queue = candidates + evasions
+        for cand in iter_growing(queue):
             name, Uc, n_plan, shift, lim, _ = cand
             if known and name in known:
                 Xc, v = known[name]
             else:
                 Xc = ex.rollout(x0, Uc, n_plan, shift, lim)
                 v = self.safety.check(Xc, obstacles)
+            if name.startswith("evade_") and not name.endswith("_short") and v.first_wall is not None \
+                    and min(n_plan, v.first_wall - 2) >= 1:
+                # An escape that meets a wall only seconds on (backing down a corridor from a
+                # walker): the same escape stopped a stage before that wall. Ranked as it
+                # is, a walker's contact in one second would beat a wall three seconds off.
+                k = min(n_plan, v.first_wall - 2)
+                queue.append((name + "_short", Uc, k, 0.0, lim, ExecutedPlan(Uc, k, t, lim)))
             if v.safe and not name.startswith("evade_"):
                 chosen = (cand, Xc, v)
                 break
@@ -117,5 +136,6 @@ class Fallbacks:
         if chosen is None:
             chosen = best
         (name, Uc, n_plan, shift, lim, new_plan), Xc, v = chosen
-        u0 = np.array(ex.control(Uc, n_plan, shift, x0[3], lim)[:2], dtype=np.float64)
-        return Fallback(Uc, Xc, u0, lim, new_plan, "%s:%s" % (fallback, name), v)
+        a0, w0, lo, hi = ex.control(Uc, n_plan, shift, x0[3], lim)
+        return Fallback(Uc, Xc, np.array([a0, w0], dtype=np.float64), lim, new_plan, "%s:%s" % (fallback, name), v,
+                        (lo, hi))

@@ -26,6 +26,7 @@ class SafetyVerdict:
     min_obstacle_distance: float  # m over the stages (+inf without obstacles)
     first_obstacle: float  # s until a walker's predicted box first comes within the margin (inf: never)
     clearance: float = math.inf  # m to the walkers' predicted boxes as tracked (not grown, no margin); 0: contact
+    first_wall: object = None  # index into the checked states of the first that the map part fails, or None
 
 
 class SafetyCheck:
@@ -94,5 +95,6 @@ class SafetyCheck:
             d = np.full(n, np.inf)
         bad = ~wall_ok | (d <= self.obstacle_margin)
         first = int(np.argmax(bad)) + 1 if bad.any() else None
+        first_wall = None if wall_ok.all() else int(np.argmax(~wall_ok)) + 1
         return SafetyVerdict(not bad.any(), first, bool(wall_ok.all()), float(d.min()) if n else math.inf, first_obs,
-                             clearance)
+                             clearance, first_wall)

@@ -62,6 +62,7 @@ class Navigator:
         self.global_planner, self.local_planner = global_planner, local_planner
         self.behaviors = make_behaviors(cfg.recovery_behaviors, cfg.recovery, cfg.footprint, clear_costmaps)
         self.clock = clock  # perf_counter-like, for the solve time; None: time.perf_counter
+        self.compute_time = 0.0  # s the local planner's last cycle took (a command's delay when none is given)
         self.goal = None
         self.state, self.message = IDLE, "no goal"
         self.plan = None
@@ -114,9 +115,11 @@ class Navigator:
 
     # -- one control cycle ----------------------------------------------------------------
     def step(self, now: float, pose, velocity=(0.0, 0.0), global_grid=None, local_grid=None,
-             obstacles: Optional[ObstacleSet] = None, local_pose=(0.0, 0.0, 0.0)):
+             obstacles: Optional[ObstacleSet] = None, local_pose=(0.0, 0.0, 0.0), delay: Optional[float] = None):
         """(VelocityCommand, NavStatus). pose (x, y, yaw) and obstacles in the map frame;
-        ``local_grid`` in its own frame, whose pose in the map frame is ``local_pose``."""
+        ``local_grid`` in its own frame, whose pose in the map frame is ``local_pose``.
+        ``delay``: s until this cycle's command reaches the base (the plugin's World.delay);
+        None: the local planner's last compute time, which is what delays it on a robot."""
         self._last_step = now
         if not self.active:
             return STOP, self._status()
@@ -131,7 +134,8 @@ class Navigator:
             return self._planning(now, pose, global_grid)
         if self.state == RECOVERING:
             return self._recovering(now, pose, world_grid)
-        return self._controlling(now, pose, velocity, global_grid, local_grid, world_grid, obstacles)
+        return self._controlling(now, pose, velocity, global_grid, local_grid, world_grid, obstacles,
+                                 self.compute_time if delay is None else delay)
 
     def _status(self, note: str = "", **kw) -> NavStatus:
         msg = self.message if not note else ("%s: %s" % (self.message, note) if self.message else note)
@@ -201,7 +205,7 @@ class Navigator:
         w = max(-FINAL_TURN_SPEED, min(FINAL_TURN_SPEED, 1.5 * err))
         return VelocityCommand(0.0, w)
 
-    def _controlling(self, now, pose, velocity, global_grid, local_grid, world_grid, obstacles):
+    def _controlling(self, now, pose, velocity, global_grid, local_grid, world_grid, obstacles, delay):
         c = self.cfg
         if c.planner_frequency > 0 and global_grid is not None and now - self.last_plan_time >= 1.0 / c.planner_frequency:
             self._replan(now, pose, global_grid)
@@ -219,11 +223,12 @@ class Navigator:
         else:
             t0 = _clock(self.clock)
             try:
-                cmd, info = self.local_planner.compute_velocity_commands(state, World(world_grid, obstacles, now))
+                cmd, info = self.local_planner.compute_velocity_commands(state, World(world_grid, obstacles, now, delay))
                 note = ""
             except Exception as exc:  # the plugin failed this cycle: stop, count it, keep going
                 cmd, note = None, "local planner raised %s: %s" % (type(exc).__name__, exc)
             dt = _clock(self.clock) - t0
+            self.compute_time = dt
         status = str(info.get("status", "")) if info else ""
         if _valid_cycle(cmd, info) and not note:
             self.last_valid_control = now

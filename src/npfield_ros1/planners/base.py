@@ -40,6 +40,9 @@ class World:
     grid: GridMap  # occupancy in the map frame (origin = lower-left corner of cell 0, 0)
     obstacles: ObstacleSet = field(default_factory=ObstacleSet)  # tracked moving obstacles (map frame)
     t: float = 0.0  # s, time of this cycle
+    # s from t until this cycle's command reaches the base (its compute and transport):
+    # the caller's measure; meanwhile the base goes on with the previous command
+    delay: float = 0.0
 
 
 @dataclass

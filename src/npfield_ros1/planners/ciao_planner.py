@@ -15,7 +15,8 @@ from npfield_ros1.geometry import covering_circles, reference_trajectory
 from npfield_ros1.geometry.polygon import validate_polygon
 from npfield_ros1.planners.base import LocalPlanner, RobotState, World
 from npfield_ros1.planners.goal import GoalApproach, GoalConfig
-from npfield_ros1.planners.local_common import PathFollowerMixin, plugin_config, local_clearance, velocity_command
+from npfield_ros1.planners.local_common import (PathFollowerMixin, delayed, local_clearance, plugin_config,
+                                                 velocity_command)
 
 
 @dataclass
@@ -25,6 +26,7 @@ class CIAOPlannerConfig:
     circles: int = 3
     window_m: float = 6.0  # half-size of the local map crop [m]
     control_period: float = 0.1  # s between cycles (the goal law's step)
+    delay_compensation: bool = True  # plan from the state the command meets (World.delay on), as the NPField plugins do
     grow_step: float = 0.05  # m per region-growth step
     grow_max: float = 1.5  # m the centre may move from the warm-start point
     goal: GoalConfig = field(default_factory=GoalConfig)
@@ -105,6 +107,9 @@ class CIAOStarPlanner(PathFollowerMixin, LocalPlanner):
         near_goal = self._goal_command(state, world)
         if near_goal is not None:
             return near_goal
+        measured = state  # the command is the speed reached from the one measured now
+        if self.cfg.delay_compensation:
+            state, world = delayed(state, world)
         c = self.cfg.ciao
         x0 = state.as_array()
         ref = reference_trajectory(self.path, (state.x, state.y), c.speed, c.dt, c.horizon)
@@ -120,10 +125,10 @@ class CIAOStarPlanner(PathFollowerMixin, LocalPlanner):
             # A failed solve never returns garbage: brake along the previous plan.
             self._X = self._U = None
             a = -min(c.limits.a_max, state.v / c.dt)
-            return velocity_command(state, a, 0.0, c.dt, c.limits), {
+            return velocity_command(measured, a, 0.0, c.dt, c.limits), {
                 "status": "solver_failed", "predicted": X.T, "iterations": iters}
         self._X, self._U = X, U
-        cmd = velocity_command(state, U[0, 0], U[1, 0], c.dt, c.limits)
+        cmd = velocity_command(measured, U[0, 0], U[1, 0], c.dt, c.limits)
         return cmd, {"status": "ok", "predicted": X[:, 1:].T, "reference": ref, "regions": (centres, radii),
                      "slack_max": float(S.max()), "iterations": iters}
 

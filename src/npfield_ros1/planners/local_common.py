@@ -1,14 +1,15 @@
 """Pieces the local-planner plugins share: the path, goal test, local map crop, commands."""
 
 import math
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
 
 from npfield_ros1.config import from_dict
-from npfield_ros1.geometry import validate_path
+from npfield_ros1.geometry import ObstacleSet, validate_path
 from npfield_ros1.maps import GridMap, crop_cells
-from npfield_ros1.planners.base import RobotState, VelocityCommand
+from npfield_ros1.planners.base import RobotState, VelocityCommand, World
 from npfield_ros1.planners.errors import PlannerError
 from npfield_ros1.planners.goal import GoalApproach
 from npfield_ros1.potential import occupancy_mask, sdf_cells
@@ -75,6 +76,26 @@ def local_clearance(grid: GridMap, centre, half_size_m: float, unknown_is_occupi
     sdf = sdf_cells(occupancy_mask(window.data, unknown_is_occupied)).astype(np.float64) * res
     origin = window.origin
     return np.where(np.isfinite(sdf), sdf, 1e3), origin
+
+
+def delayed(state: RobotState, world: World):
+    """(state, world) as they will be when this cycle's command reaches the base,
+    ``world.delay`` seconds on: the robot driven on at its current (v, omega) meanwhile
+    (the base keeps executing the previous command), the tracked obstacles moved on at
+    their velocities, the clock advanced. A plan made from "now" starts with a stage the
+    base never executes, and at 1 m/s a 0.1 s delay is 10 cm of a walker's approach."""
+    d = float(world.delay)
+    if not (d > 0.0 and math.isfinite(d)):
+        return state, world
+    v, w, th = state.v, state.w, state.theta
+    if abs(w) < 1e-6:
+        x, y, th2 = state.x + v * d * math.cos(th), state.y + v * d * math.sin(th), th
+    else:
+        th2 = th + w * d
+        x, y = state.x + v / w * (math.sin(th2) - math.sin(th)), state.y - v / w * (math.cos(th2) - math.cos(th))
+    moved = ObstacleSet([replace(o, x=o.x + o.vx * d, y=o.y + o.vy * d) for o in world.obstacles.obstacles])
+    return (RobotState(x, y, math.atan2(math.sin(th2), math.cos(th2)), v, w),
+            replace(world, obstacles=moved, t=world.t + d, delay=0.0))
 
 
 def velocity_command(state: RobotState, a: float, w: float, dt: float, limits) -> VelocityCommand:

@@ -8,7 +8,8 @@ from npfield_ros1.geometry import covering_circles, reference_trajectory
 from npfield_ros1.geometry.polygon import validate_polygon
 from npfield_ros1.planners.base import LocalPlanner, RobotState, World
 from npfield_ros1.planners.goal import GoalApproach, GoalConfig
-from npfield_ros1.planners.local_common import PathFollowerMixin, plugin_config, local_clearance, velocity_command
+from npfield_ros1.planners.local_common import (PathFollowerMixin, delayed, local_clearance, plugin_config,
+                                                 velocity_command)
 
 
 @dataclass
@@ -18,6 +19,7 @@ class MPPIPlannerConfig:
     circles: int = 3  # covering circles of the footprint
     window_m: float = 6.0  # half-size of the local map crop: covers the 5 s horizon at 0.5 m/s
     control_period: float = 0.1  # s between cycles (the goal law's step)
+    delay_compensation: bool = True  # plan from the state the command meets (World.delay on), as the NPField plugins do
     goal: GoalConfig = field(default_factory=GoalConfig)
 
 
@@ -45,6 +47,9 @@ class MPPIPlanner(PathFollowerMixin, LocalPlanner):
         near_goal = self._goal_command(state, world)
         if near_goal is not None:
             return near_goal
+        measured = state  # the command is the speed reached from the one measured now
+        if self.cfg.delay_compensation:
+            state, world = delayed(state, world)
         m = self.cfg.mppi
         ref = reference_trajectory(self.path, (state.x, state.y), m.speed, m.dt, m.horizon)
         sdf, origin = local_clearance(world.grid, (state.x, state.y), self.cfg.window_m)
@@ -53,5 +58,5 @@ class MPPIPlanner(PathFollowerMixin, LocalPlanner):
         sizes = np.array([[o.length, o.width] for o in obs.obstacles]).reshape(-1, 2)
         u, traj = self.ctl.command_arrays(state.as_array(), ref, sdf, origin, world.grid.resolution, poses, sizes,
                                           self._circles, self._radius)
-        cmd = velocity_command(state, u[0], u[1], m.dt, m.limits)
+        cmd = velocity_command(measured, u[0], u[1], m.dt, m.limits)
         return cmd, {"status": "ok", "predicted": traj, "reference": ref, "u": u}

@@ -8,7 +8,7 @@ from npfield_ros1.resources import models_dir
 
 from npfield_ros1.planners.base import LocalPlanner, RobotState, World
 from npfield_ros1.planners.goal import GoalApproach, GoalConfig
-from npfield_ros1.planners.local_common import PathFollowerMixin, plugin_config, velocity_command
+from npfield_ros1.planners.local_common import PathFollowerMixin, delayed, plugin_config, velocity_command
 
 
 # What live tuning may change: the mpc: keys below, and limits: keys as limits_<name>.
@@ -25,6 +25,7 @@ class NPFieldPlannerConfig:
     threads: int = 1  # torch intra-op threads: a second thread gains little and loses much next to SLAM (README)
     footprint: list = field(default_factory=lambda: [[-0.5, -0.33], [0.5, -0.33], [0.5, 0.33], [-0.5, 0.33]])
     control_period: float = 0.1  # s between cycles: cmd_vel is the speed reached after it
+    delay_compensation: bool = True  # plan from the state the command meets (World.delay on), not the measured one
     mpc: "object" = None  # MPCConfig
     goal: GoalConfig = field(default_factory=GoalConfig)
 
@@ -95,9 +96,15 @@ class NPFieldPlanner(PathFollowerMixin, LocalPlanner):
         near_goal = self._goal_command(state, world)
         if near_goal is not None:
             return near_goal
-        u, X, info = self.mpc.step(state.as_array(), self.path, world.grid, world.obstacles, world.t)
+        if self.cfg.delay_compensation:
+            state_at, world = delayed(state, world)  # the command's v is still the speed reached after a period
+        else:
+            state_at = state
+        u, X, info = self.mpc.step(state_at.as_array(), self.path, world.grid, world.obstacles, world.t)
         # An escape executes within its own (the base's) limits, a plan within the planner's.
         cmd = velocity_command(state, u[0], u[1], self.cfg.control_period, info.get("limits") or self.cfg.mpc.limits)
+        if info.get("v_bounds") is not None:
+            cmd.v = min(max(cmd.v, info["v_bounds"][0]), info["v_bounds"][1])
         info["predicted"] = X[1:]
         return cmd, info
 

@@ -182,8 +182,12 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
             state = RobotState(x, y, th, v, w)
             seen = perception.observe(t, (x, y, th))
             _note_told(walkers, seen, t, told_at, cfg.track_match)
+            # The delay this command will have, as the planner can know it: the fixed one,
+            # else the last cycle's compute time (the physics step it acts at included).
+            expect = fixed_delay if fixed_delay is not None else (lat[-1] if lat else 0.0)
+            expect = math.ceil(expect / dt_p - 1e-9) * dt_p
             t0 = clock()
-            cmd, info = local_planner.compute_velocity_commands(state, World(grid, seen, t))
+            cmd, info = local_planner.compute_velocity_commands(state, World(grid, seen, t, expect))
             c = clock() - t0
             lat.append(c)
             statuses.append(str(info.get("status", "")))

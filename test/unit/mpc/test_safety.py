@@ -121,6 +121,28 @@ def test_an_unavoidable_walker_is_met_as_late_as_possible(mpc):
     assert chosen.first_obstacle > braking.first_obstacle or chosen.min_obstacle_distance > braking.min_obstacle_distance
 
 
+def test_a_walker_head_on_in_a_dead_end_corridor_is_backed_away_from_short_of_the_end(mpc):
+    # A 1.6 m corridor along x, closed 2.1 m behind the robot's rear; a 0.3 m/s walker
+    # comes head-on. Backing the whole horizon (0.5 m/s, 2.4 m) would meet the end wall
+    # after 4 s, and every turn or pull-over meets the side walls: the escape is a retreat
+    # that stops before the end wall, not standing still to be walked into.
+    data = np.full((60, 120), 100, np.int8)
+    data[22:38, 40:120] = 0  # free: y 2.2-3.8, x from 4.0 on
+    grid = GridMap(data, 0.1)
+    x0 = np.array([6.6, 3.0, 0.0, 0.0])  # facing +x, the open end
+    walker = ObstacleSet([MovingObstacle(8.9, 3.05, math.pi, -0.3, 0.0)])  # 1.45 m ahead of the nose
+    mpc.reset()
+    mpc.safety.prepare(grid, x0[:2])
+    braking = mpc.safety.check(mpc.exec.rollout(x0, mpc.exec.braking(x0), n_plan=0), walker)
+    assert braking.wall_clear and not braking.safe  # standing still is walked into
+    U = np.zeros((10, 2))
+    X = mpc.exec.rollout(x0, U)
+    fb = mpc._fallback(x0, U, X, mpc.safety.check(X, walker), "unsafe_plan", 0.0, 0.0, walker)
+    assert fb.status.startswith("unsafe_plan:evade_back") and fb.status.endswith("_short"), fb.status
+    assert fb.verdict.wall_clear and fb.X[-1, 0] < x0[0] - 1.0  # backed more than a metre, clear of the end wall
+    assert fb.verdict.first_obstacle > braking.first_obstacle
+
+
 def test_escapes_that_all_fail_the_margins_are_graded_by_the_walker_as_tracked():
     grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
     chk = SafetyCheck(FOLDED, 0.5, 5, 0.0, 0.1, 2.5, speed_margin=0.25)
@@ -237,3 +259,23 @@ def test_an_escape_that_cannot_check_safe_goes_on_rather_than_being_picked_anew(
     # Re-deciding every cycle (hold 0): a fresh escape most cycles, a restarted plan each time.
     fresh = _unsafe_escape_cycles(mpc, 0.0)
     assert sum(":evade_" in s for s in fresh[first + 1:]) >= 5, fresh
+
+
+def test_an_escape_braking_past_its_stages_stops_at_zero_instead_of_reversing(mpc):
+    # At the end of an escape (the base's 2 m/s^2), 0.1 m/s forward: a full control period
+    # of braking would send -0.1 m/s, and the next cycle +0.1 m/s, and so on.
+    from npfield_ros1.mpc.fallbacks import ExecutedPlan
+    from npfield_ros1.planners.base import RobotState
+    from npfield_ros1.planners.local_common import velocity_command
+
+    grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
+    x0 = np.array([3.0, 3.0, 0.0, 0.1])
+    mpc.reset()
+    mpc.safety.prepare(grid, x0[:2])
+    escape = ExecutedPlan(np.zeros((10, 2)), 0, 0.0, mpc.escape)  # past its stages: braking
+    fb = mpc.fallbacks.choose(x0, np.zeros((10, 2)), mpc.exec.rollout(x0, np.zeros((10, 2))), None, "solver_failed",
+                              1.0, 1.0, ObstacleSet(), escape, None, None)
+    assert fb.status == "solver_failed:shifted_previous" and fb.u0[0] < 0
+    cmd = velocity_command(RobotState(*x0[:3], v=0.1), fb.u0[0], fb.u0[1], 0.1, fb.limits)
+    assert cmd.v < 0  # the acceleration alone would reverse
+    assert fb.v_bounds == (0.0, 0.1)  # the speed sent stays between the current one and a stop

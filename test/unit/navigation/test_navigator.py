@@ -245,3 +245,24 @@ def test_the_local_planner_drives_the_costmaps_footprint():
     glob, local = create_planners("npfield_ros1/ThetaStar", "npfield_ros1/MPPI", PLANNERS_YAML, 0.2, 0.1, footprint=ARM)
     assert local.cfg.footprint == ARM
     assert glob.cfg.footprint_path.footprint == ARM  # the global path is checked for the same body
+
+
+def test_the_local_planner_is_told_its_commands_delay():
+    # No delay given (the node): the plugin's last compute time; given (the benchmark): that.
+    class Recording(FailingPlanner):
+        delays = []
+
+        def compute_velocity_commands(self, state, world):
+            self.delays.append(world.delay)
+            return VelocityCommand(0.1, 0.0), {"status": "ok", "ok": True}
+
+    ticks = iter(np.arange(0.0, 100.0, 0.04))  # each reading 40 ms after the previous one
+    local = Recording()
+    nav = Navigator(NavigatorConfig(), theta_star(), local, clock=lambda: float(next(ticks)))
+    grid = open_grid()
+    nav.set_goal((6.0, 3.0, 0.0), 0.0)
+    for k in range(4):
+        nav.step(0.1 * k, (1.0, 3.0, 0.0), (0.0, 0.0), grid, grid)
+    assert local.delays[0] == 0.0 and np.allclose(local.delays[1:], 0.04)
+    nav.step(0.5, (1.0, 3.0, 0.0), (0.0, 0.0), grid, grid, delay=0.07)
+    assert local.delays[-1] == 0.07

@@ -24,6 +24,7 @@ class ConstantCommand(LocalPlanner):
 
     def compute_velocity_commands(self, state, world):
         self.calls.append(world.t)
+        self.delays = getattr(self, "delays", []) + [world.delay]
         return VelocityCommand(self.v, self.w), {"status": "ok"}
 
     def is_goal_reached(self, state):
@@ -96,6 +97,17 @@ def test_fixed_delay_holds_every_command_that_long_whatever_the_compute_time():
     r_now = simulate(ConstantCommand(0.5), _open(), (1.0, 3.0, 0.0), (9.0, 3.0), [], FOLDED, path,
                      EpisodeConfig(max_time=1.0, latency="ignore"))
     assert 1.0 < r.trajectory[1, 1] < r_now.trajectory[1, 1]
+
+
+@pytest.mark.parametrize("latency, cost, told", [("ignore", 0.25, [0.0, 0.0]), ("0.05", 0.25, [0.06, 0.06]),
+                                                 ("measured", 0.03, [0.0, 0.04])])
+def test_the_planner_is_told_the_delay_its_command_will_have(latency, cost, told):
+    # Fixed: that delay, rounded up to the physics step the command acts at (50 Hz);
+    # measured: the last call's compute time so rounded (none before the first call).
+    p = ConstantCommand(0.5)
+    simulate(p, _open(), (1.0, 3.0, 0.0), (9.0, 3.0), [], FOLDED, np.array([[1.0, 3.0], [9.0, 3.0]]),
+             EpisodeConfig(max_time=0.3, latency=latency), clock=FakeClock(cost))
+    assert np.allclose(p.delays[:2], told)
 
 
 @pytest.mark.parametrize("bad", ["sometimes", "-0.1", "2", "nan", ""])
