@@ -100,12 +100,14 @@ def _drive(planner: str, seconds: float) -> dict:
         k += 1
     with lock:
         a = np.array(rows, dtype=float)
-    lat, solve = 1e3 * a[:, 0], 1e3 * a[:, 1]
+    lat, solve, cycle = 1e3 * a[:, 0], 1e3 * a[:, 1], 1e3 * a[:, 2]
     return {"planner": planner, "cycles": len(a), "goals": len(results),
             "succeeded": int(sum(s == 3 for s in results)),
             "latency_ms": {"median": round(float(np.median(lat)), 1), "p95": round(float(np.percentile(lat, 95)), 1),
                            "max": round(float(lat.max()), 1)},
             "solve_ms": {"median": round(float(np.median(solve)), 1), "p95": round(float(np.percentile(solve, 95)), 1)},
+            # the whole control cycle (inputs, navigator, plugin, publishing): latency minus this is the inputs' age
+            "cycle_ms": {"median": round(float(np.median(cycle)), 1), "p95": round(float(np.percentile(cycle, 95)), 1)},
             "missed_cycles": int(a[-1, 3] - a[0, 3]), "collision": bool(collided[0]),
             "load_average": [round(v, 2) for v in os.getloadavg()]}
 
@@ -123,16 +125,17 @@ def main():
         (OUT / ("%s.json" % args.one.split("/")[-1])).write_text(json.dumps(r, indent=1) + "\n")
         return
     print("| local planner | cycles | goals reached | end-to-end latency median / p95 / max [ms] | plugin solve "
-          "median / p95 [ms] | missed cycles | collision |")
-    print("|---|---|---|---|---|---|---|")
+          "median / p95 [ms] | control cycle median / p95 [ms] | missed cycles | collision |")
+    print("|---|---|---|---|---|---|---|---|")
     for i, p in enumerate(args.planners):
         subprocess.run([sys.executable, __file__, "--one", p, "--port", str(args.port + i), "--seconds",
                         str(args.seconds)], check=True)
         r = json.loads((OUT / ("%s.json" % p.split("/")[-1])).read_text())
-        print("| %s | %d | %d / %d | %.1f / %.1f / %.1f | %.1f / %.1f | %d | %s |" % (
+        print("| %s | %d | %d / %d | %.1f / %.1f / %.1f | %.1f / %.1f | %.1f / %.1f | %d | %s |" % (
             p.split("/")[-1], r["cycles"], r["succeeded"], r["goals"], r["latency_ms"]["median"],
             r["latency_ms"]["p95"], r["latency_ms"]["max"], r["solve_ms"]["median"], r["solve_ms"]["p95"],
-            r["missed_cycles"], "yes" if r["collision"] else "no"), flush=True)
+            r["cycle_ms"]["median"], r["cycle_ms"]["p95"], r["missed_cycles"], "yes" if r["collision"] else "no"),
+            flush=True)
 
 
 if __name__ == "__main__":

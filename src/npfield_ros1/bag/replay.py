@@ -133,6 +133,9 @@ class Replayer:
         self.dt = plan_dt(self.planner)
         self.has_plan, self.need_plan, self.last_plan_try = False, False, -math.inf
         self.cmd = (math.nan, math.nan)  # the newest recorded command
+        # The delay the node planned the next command for: its previous cycle's recorded
+        # solve time (the navigator's estimate); 0 without recorded stats.
+        self.delay = 0.0
         # The node publishes a cycle's cmd_vel just before its ~stats, but the recorder reads
         # them on two connections, so the bag holds either order: a stats instant is paired
         # with the newest command since the previous stats, or else with the next one to come.
@@ -244,10 +247,12 @@ class Replayer:
         t_start = time.perf_counter()
         try:
             cmd, info = self.planner.compute_velocity_commands(RobotState(pose[0], pose[1], pose[2], vel[0], vel[1]),
-                                                               World(grid, obstacles, now))
+                                                               World(grid, obstacles, now, self.delay))
         except Exception as exc:  # as the navigator: a failing cycle stops the robot and is counted
             cmd, info = VelocityCommand(0.0, 0.0), {"status": "error: %s: %s" % (type(exc).__name__, exc)}
         solve = time.perf_counter() - t_start
+        if recorded_solve is not None and math.isfinite(recorded_solve) and recorded_solve >= 0:
+            self.delay = recorded_solve
         pred = info.get("predicted")
         predicted = (np.zeros((0, 3)) if pred is None or np.size(pred) == 0 else
                      np.asarray(pred, dtype=np.float64).reshape(len(pred), -1)[:, :3])

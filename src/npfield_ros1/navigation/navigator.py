@@ -57,9 +57,16 @@ def _valid_cycle(cmd, info) -> bool:
 
 class Navigator:
     def __init__(self, cfg: NavigatorConfig, global_planner, local_planner,
-                 clear_costmaps: Optional[Callable[[], None]] = None, clock=None):
+                 clear_costmaps: Optional[Callable[[], None]] = None, clock=None, planner_pool=None):
         self.cfg = cfg
         self.global_planner, self.local_planner = global_planner, local_planner
+        # An Executor to make global plans on while the cycles go on stopping the robot
+        # (move_base's planner thread: a footprint-aware plan takes longer than a control
+        # period); None: inside the cycle (the benchmark, whose runs must not depend on
+        # the machine's speed).
+        self.planner_pool = planner_pool
+        self._pending = None  # the Future of the plan being made on planner_pool
+        self._walker_near = ""  # this cycle: why the recovery behaviours are held off ("": they are not)
         self.behaviors = make_behaviors(cfg.recovery_behaviors, cfg.recovery, cfg.footprint, clear_costmaps)
         self.clock = clock  # perf_counter-like, for the solve time; None: time.perf_counter
         self.compute_time = 0.0  # s the local planner's last cycle took (a command's delay when none is given)
@@ -112,6 +119,7 @@ class Navigator:
         self.recovery_index, self.recovery_trigger, self.recovery_reason = 0, None, ""
         self.behavior = None
         self._last_step = None
+        self._pending = None  # a plan for the previous goal is not used (its thread finishes it)
 
     # -- one control cycle ----------------------------------------------------------------
     def step(self, now: float, pose, velocity=(0.0, 0.0), global_grid=None, local_grid=None,
@@ -127,6 +135,7 @@ class Navigator:
             return STOP, self._status("waiting for a finite robot pose and velocity")
         pose = tuple(float(v) for v in pose)
         obstacles = obstacles if obstacles is not None else ObstacleSet()
+        self._walker_near = self._near_walker(pose, obstacles)
         world_grid = None
         if global_grid is not None:
             world_grid = global_grid if local_grid is None else overlay(global_grid, local_grid, local_pose)
@@ -150,11 +159,10 @@ class Navigator:
         problem = goal_problem(grid, self.goal)
         if problem:
             return self._abort(problem)
-        try:
-            res = self.global_planner.make_plan(grid, pose, self.goal)
-            ok, message = bool(res.success), res.message
-        except Exception as exc:  # a planner bug is a failed plan, never a dead node
-            res, ok, message = None, False, "global planner raised %s: %s" % (type(exc).__name__, exc)
+        made = self._plan(grid, pose)
+        if made is None:  # still being made on the planner's thread
+            return STOP, self._status()
+        res, ok, message = made
         self.last_plan_time = now
         if ok:
             try:
@@ -236,7 +244,7 @@ class Navigator:
                 self.recovery_index = 0
         else:
             note = note or "no valid command (%s)" % status
-            if now - self.last_valid_control > c.controller_patience:
+            if now - self.last_valid_control > c.controller_patience and not self._held(now, pose):
                 return self._recover(now, pose, world_grid, "no valid control within controller_patience (%.1f s): %s"
                                      % (c.controller_patience, note), CONTROLLING)
         # Oscillation: no oscillation_distance of progress within oscillation_timeout. A
@@ -246,7 +254,7 @@ class Navigator:
             self.osc_ref, self.osc_time = pose, now
             if self.recovery_trigger == "OSCILLATING":
                 self.recovery_index = 0
-        elif c.oscillation_timeout > 0 and now - self.osc_time > c.oscillation_timeout:
+        elif c.oscillation_timeout > 0 and now - self.osc_time > c.oscillation_timeout and not self._held(now, pose):
             return self._recover(now, pose, world_grid, "oscillating: moved less than %.2f m in %.1f s"
                                  % (c.oscillation_distance, c.oscillation_timeout), "OSCILLATING")
         if cmd is None or not (math.isfinite(cmd.v) and math.isfinite(cmd.w)):
@@ -258,15 +266,56 @@ class Navigator:
 
     def _replan(self, now, pose, grid):
         """Periodic re-planning while controlling: a failure keeps the current plan."""
+        made = self._plan(grid, pose)
+        if made is None:
+            return
         self.last_plan_time = now
-        try:
-            res = self.global_planner.make_plan(grid, pose, self.goal)
-            if res.success:
+        res, ok, _ = made
+        if ok:
+            try:
                 self._set_plan(res.path)
-        except Exception:
-            pass  # the current plan stays valid; a persistent failure shows up in the controller
+            except Exception:
+                pass  # the current plan stays valid; a persistent failure shows up in the controller
+
+    def make_plan(self, grid, start, goal):
+        """The global planner's PlanResult from ``start`` to ``goal`` (a make_plan service),
+        on the planner's thread when there is one, so that it never runs twice at once."""
+        if self.planner_pool is None:
+            return self.global_planner.make_plan(grid, start, goal)
+        return self.planner_pool.submit(self.global_planner.make_plan, grid, start, goal).result()
+
+    def _plan(self, grid, pose):
+        """(PlanResult or None, ok, message) of a plan to the goal from ``pose``; None while
+        it is being made on planner_pool (asked for on the first call)."""
+        if self.planner_pool is None:
+            return _make_plan(self.global_planner, grid, pose, self.goal)
+        if self._pending is None:
+            self._pending = self.planner_pool.submit(_make_plan, self.global_planner, grid, pose, self.goal)
+        if not self._pending.done():
+            return None
+        made, self._pending = self._pending.result(), None
+        return made
+
+    def _near_walker(self, pose, obstacles) -> str:
+        """A note naming the nearest tracked walker within recovery_walker_range, else ""."""
+        r = self.cfg.recovery_walker_range
+        d = min((math.hypot(o.x - pose[0], o.y - pose[1]) for o in obstacles.obstacles), default=math.inf)
+        return "recovery held off: a walker %.1f m away" % d if d < r else ""
+
+    def _held(self, now, pose) -> bool:
+        """With a walker near, no recovery behaviour moves the robot: the local planner,
+        which evades walkers, goes on, and the patience and oscillation timers start again."""
+        if not (self._walker_near and self.cfg.recovery_behavior_enabled and self.plan is not None):
+            return False
+        self.last_valid_control = now
+        self.osc_ref, self.osc_time = pose, now
+        return True
 
     def _recover(self, now, pose, grid, reason, trigger=None):
+        if self._walker_near and self.cfg.recovery_behavior_enabled and trigger == PLANNING:
+            # No plan yet and a walker near: plan again rather than rotate or back up.
+            self.plan_start, self.planning_retries = now, 0
+            return STOP, self._status(self._walker_near)
         self.recovery_trigger, self.recovery_reason = trigger, reason
         if self.cfg.recovery_behavior_enabled and self.recovery_index < len(self.behaviors):
             self.behavior = self.behaviors[self.recovery_index]
@@ -278,6 +327,18 @@ class Navigator:
         return self._abort(reason + ("; after %d recovery behaviour%s" % (tried, "s" if tried > 1 else "") if tried else ""))
 
     def _recovering(self, now, pose, grid):
+        if self._walker_near and self.cfg.recovery_behavior_enabled:
+            # A walker came near during the behaviour: it stops (to be tried again later)
+            # and the local planner, which evades walkers, takes over again (or, without a
+            # plan, planning does).
+            self.behavior, self.recovery_index = None, max(0, self.recovery_index - 1)
+            if self.plan is not None and self.recovery_trigger != PLANNING:
+                self.state, self.message = CONTROLLING, "following the plan"
+                self._held(now, pose)
+            else:
+                self.state, self.message = PLANNING, "planning"
+                self.plan_start, self.planning_retries = now, 0
+            return STOP, self._status(self._walker_near)
         cmd, done = self.behavior.step(now, pose, grid)
         if not done:
             return cmd, self._status()
@@ -290,6 +351,14 @@ class Navigator:
     def _abort(self, reason):
         self.state, self.message = ABORTED, reason
         return STOP, self._status()
+
+
+def _make_plan(planner, grid, pose, goal):
+    try:
+        res = planner.make_plan(grid, pose, goal)
+        return res, bool(res.success), res.message
+    except Exception as exc:  # a planner bug is a failed plan, never a dead node
+        return None, False, "global planner raised %s: %s" % (type(exc).__name__, exc)
 
 
 def _clock(clock):

@@ -16,6 +16,7 @@ data returns (the patience timers do not run while it waits).
 
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import actionlib
 import rospy
@@ -47,7 +48,11 @@ class NavigationNode:
         global_planner, local_planner = create_planners(cfg.base_global_planner, cfg.base_local_planner, path,
                                                         nav_cfg.xy_goal_tolerance, nav_cfg.yaw_goal_tolerance,
                                                         nav_cfg.footprint)
-        self.navigator = Navigator(nav_cfg, global_planner, local_planner, clear_costmaps=self.clear_costmaps)
+        # Global plans on their own thread, as move_base's planner thread: the control loop
+        # keeps its rate (publishing zero) while a footprint-aware plan is made.
+        self.planner_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="global_planner")
+        self.navigator = Navigator(nav_cfg, global_planner, local_planner, clear_costmaps=self.clear_costmaps,
+                                   planner_pool=self.planner_pool)
         self.rejections = Rejections(self.name.split("/")[-1])
         self.inputs = NavigationInputs(cfg, self.rejections)
         self.goals = GoalReader(self.inputs.buffer, cfg.global_frame)
@@ -133,7 +138,7 @@ class NavigationNode:
             if snap.global_grid is None or start is None:
                 raise NavigationError("no global costmap or robot pose yet")
             with self.step_lock:
-                res = self.navigator.global_planner.make_plan(snap.global_grid, start, goal)
+                res = self.navigator.make_plan(snap.global_grid, start, goal)
         except (NavigationError,) + INPUT_ERRORS as exc:
             rospy.logwarn("%s: make_plan: %s" % (self.name, exc))
             return resp

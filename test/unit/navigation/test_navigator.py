@@ -266,3 +266,66 @@ def test_the_local_planner_is_told_its_commands_delay():
     assert local.delays[0] == 0.0 and np.allclose(local.delays[1:], 0.04)
     nav.step(0.5, (1.0, 3.0, 0.0), (0.0, 0.0), grid, grid, delay=0.07)
     assert local.delays[-1] == 0.07
+
+
+def test_a_plan_made_on_the_planners_thread_never_holds_up_a_cycle():
+    # move_base's planner thread: a 0.3 s plan, cycles at 10 Hz meanwhile (zero cmd_vel),
+    # then the plan is followed; a new goal while a plan is made discards the old one.
+    import threading
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    class Slow:
+        def __init__(self):
+            self.inner, self.gate, self.goals = theta_star(), threading.Event(), []
+
+        def make_plan(self, grid, start, goal):
+            self.goals.append(tuple(goal))
+            self.gate.wait(5.0)
+            return self.inner.make_plan(grid, start, goal)
+
+    slow = Slow()
+    grid = open_grid()
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        nav = Navigator(NavigatorConfig(), slow, FailingPlanner(), planner_pool=pool)
+        nav.set_goal((6.0, 3.0, 0.0), 0.0)
+        for k in range(3):
+            t0 = time.perf_counter()
+            cmd, st = nav.step(0.1 * k, (1.0, 3.0, 0.0), (0.0, 0.0), grid, grid)
+            assert time.perf_counter() - t0 < 0.05 and st.state == PLANNING and (cmd.v, cmd.w) == (0.0, 0.0)
+        nav.set_goal((5.0, 4.0, 0.0), 0.3)  # preempted while the first plan is being made
+        nav.step(0.4, (1.0, 3.0, 0.0), (0.0, 0.0), grid, grid)
+        slow.gate.set()
+        for k in range(50):
+            _, st = nav.step(0.5 + 0.1 * k, (1.0, 3.0, 0.0), (0.0, 0.0), grid, grid)
+            if st.state != PLANNING:
+                break
+            time.sleep(0.01)
+        assert st.state == CONTROLLING and np.allclose(nav.plan[-1], [5.0, 4.0], atol=0.1)
+        assert slow.goals == [(6.0, 3.0, 0.0), (5.0, 4.0, 0.0)]
+        # The make_plan service's plans go through the same thread.
+        assert nav.make_plan(grid, (1.0, 3.0, 0.0), (6.0, 3.0, 0.0)).success
+
+
+def test_no_recovery_behaviour_moves_the_robot_while_a_walker_is_near():
+    # A rotation or back-up does not look at walkers: with one tracked within
+    # recovery_walker_range the local planner (whose escapes do) keeps control, and a
+    # behaviour under way stops when one comes near.
+    from npfield_ros1.geometry import MovingObstacle, ObstacleSet
+
+    grid = open_grid()
+    near = ObstacleSet([MovingObstacle(4.5, 3.0, math.pi, 0.0, 0.0)])  # 1.5 m from the robot, standing
+    nav = Navigator(NavigatorConfig(controller_patience=0.5), theta_star(), FailingPlanner())
+    nav.set_goal((6.0, 3.0, 0.0), 0.0)
+    states = [nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, near)[1].state for k in range(40)]
+    assert RECOVERING not in states and states[-1] == CONTROLLING  # 4 s, eight times the patience
+    k = 40
+    while nav.state != RECOVERING:  # the walker gone: the behaviours run as before
+        nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, ObstacleSet())
+        k += 1
+    while nav.behavior is None or nav.behavior.name != "rotate":
+        nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, ObstacleSet())
+        k += 1
+    cmd, st = nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, near)  # a walker comes near mid-rotation
+    assert st.state == CONTROLLING and (cmd.v, cmd.w) == (0.0, 0.0) and "walker 1.5 m away" in st.message
+    assert nav.behavior is None
