@@ -297,10 +297,13 @@ class Navigator:
         return made
 
     def _near_walker(self, pose, obstacles) -> str:
-        """A note naming the nearest tracked walker within recovery_walker_range, else ""."""
-        r = self.cfg.recovery_walker_range
-        d = min((math.hypot(o.x - pose[0], o.y - pose[1]) for o in obstacles.obstacles), default=math.inf)
-        return "recovery held off: a walker %.1f m away" % d if d < r else ""
+        """A note naming the nearest tracked walker that holds the recovery behaviours off
+        (moving within recovery_walker_range, standing within recovery_standing_range), else ""."""
+        c = self.cfg
+        near = [math.hypot(o.x - pose[0], o.y - pose[1]) for o in obstacles.obstacles]
+        near = [d for d, o in zip(near, obstacles.obstacles)
+                if d < (c.recovery_walker_range if o.speed >= c.recovery_still_speed else c.recovery_standing_range)]
+        return "recovery held off: a walker %.1f m away" % min(near) if near else ""
 
     def _held(self, now, pose) -> bool:
         """With a walker near, no recovery behaviour moves the robot: the local planner,

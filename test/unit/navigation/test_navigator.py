@@ -314,7 +314,7 @@ def test_no_recovery_behaviour_moves_the_robot_while_a_walker_is_near():
     from npfield_ros1.geometry import MovingObstacle, ObstacleSet
 
     grid = open_grid()
-    near = ObstacleSet([MovingObstacle(4.5, 3.0, math.pi, 0.0, 0.0)])  # 1.5 m from the robot, standing
+    near = ObstacleSet([MovingObstacle(4.2, 3.0, math.pi, 0.0, 0.0)])  # 1.2 m from the robot, standing
     nav = Navigator(NavigatorConfig(controller_patience=0.5), theta_star(), FailingPlanner())
     nav.set_goal((6.0, 3.0, 0.0), 0.0)
     states = [nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, near)[1].state for k in range(40)]
@@ -327,5 +327,10 @@ def test_no_recovery_behaviour_moves_the_robot_while_a_walker_is_near():
         nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, ObstacleSet())
         k += 1
     cmd, st = nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, near)  # a walker comes near mid-rotation
-    assert st.state == CONTROLLING and (cmd.v, cmd.w) == (0.0, 0.0) and "walker 1.5 m away" in st.message
+    assert st.state == CONTROLLING and (cmd.v, cmd.w) == (0.0, 0.0) and "walker 1.2 m away" in st.message
     assert nav.behavior is None
+    # A person standing 2 m away does not hold the behaviours off; walking there, they do.
+    standing = ObstacleSet([MovingObstacle(5.0, 3.0, math.pi, 0.0, 0.0)])
+    walking = ObstacleSet([MovingObstacle(5.0, 3.0, math.pi, -0.5, 0.0)])
+    assert nav._near_walker((3.0, 3.0, 0.0), standing) == ""
+    assert "walker 2.0 m away" in nav._near_walker((3.0, 3.0, 0.0), walking)
