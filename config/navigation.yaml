@@ -11,8 +11,7 @@ oscillation_distance: 0.5
 recovery_behavior_enabled: true
 recovery_behaviors: [clear_costmaps, rotate, back_up]
 recovery_walker_range: 3.0        # m: a moving tracked walker this close holds the behaviours off (they do not look at walkers)
-recovery_standing_range: 1.5      # m: a standing one this close
-recovery_still_speed: 0.15
+recovery_still_speed: 0.15        # m/s: slower tracks stand, and the behaviours are checked against them as against walls
 xy_goal_tolerance: 0.2            # Husky's values
 yaw_goal_tolerance: 0.1
 transform_tolerance: 0.5

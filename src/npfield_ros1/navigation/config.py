@@ -60,12 +60,12 @@ class NavigatorConfig:
     recovery_behavior_enabled: bool = True
     recovery_behaviors: List[str] = field(default_factory=lambda: list(RECOVERY_NAMES))  # tried in this order
     # m centre to centre: a moving tracked walker this close holds the recovery behaviours
-    # off (a rotation or back-up does not look at walkers; the local planner's escapes do)
+    # off (a rotation or back-up cannot dodge; the local planner's escapes do)
     recovery_walker_range: float = 3.0
-    # m: a standing one this close (the rotating 1.0 m body sweeps 0.6 m, a person 0.4 m);
-    # farther, a standing person would hold a stuck robot's recoveries off for good
-    recovery_standing_range: float = 1.5
-    recovery_still_speed: float = 0.15  # m/s: slower tracks are standing (the MPC's still_speed)
+    # m/s: slower tracks stand (the MPC's still_speed); a recovery's rotation or back-up is
+    # checked against their boxes as against walls, so a person standing by a stuck robot
+    # does not hold its recoveries off for good
+    recovery_still_speed: float = 0.15
     xy_goal_tolerance: float = 0.2  # m, Husky's base_local_planner value
     yaw_goal_tolerance: float = 0.1  # rad, Husky's value
     footprint: list = field(default_factory=lambda: [list(p) for p in DEFAULT_FOOTPRINT])  # base_link polygon [m]
@@ -74,8 +74,7 @@ class NavigatorConfig:
     def __post_init__(self):
         _check(self.controller_frequency > 0, "controller_frequency must be > 0, got %r" % self.controller_frequency)
         for name in ("planner_frequency", "planner_patience", "controller_patience", "oscillation_timeout",
-                     "oscillation_distance", "recovery_walker_range", "recovery_standing_range",
-                     "recovery_still_speed"):
+                     "oscillation_distance", "recovery_walker_range", "recovery_still_speed"):
             v = getattr(self, name)
             _check(math.isfinite(v) and v >= 0, "%s must be a finite number >= 0, got %r" % (name, v))
         _check(self.max_planning_retries >= -1, "max_planning_retries must be >= -1, got %r" % self.max_planning_retries)

@@ -85,6 +85,29 @@ def disc_free(grid: GridMap, centre, radius: float) -> bool:
     return not bool(np.any(occ[rr[touching], cc[touching]]))
 
 
+def with_people(grid: GridMap, people) -> GridMap:
+    """The grid with each of ``people`` (MovingObstacles, taken where they stand) marked
+    occupied on every cell whose square may touch its box: what a recovery behaviour checks
+    its rotation or back-up against, since the costmaps do not mark tracked people."""
+    if not people:
+        return grid
+    data = grid.data.copy()
+    res = grid.resolution
+    h, w = data.shape
+    for o in people:
+        r = math.hypot(o.length, o.width) / 2 + res
+        c0, r0 = np.floor((np.array([o.x - r, o.y - r]) - np.asarray(grid.origin)) / res).astype(int)
+        c1, r1 = np.ceil((np.array([o.x + r, o.y + r]) - np.asarray(grid.origin)) / res).astype(int)
+        rr, cc = np.mgrid[max(r0, 0):min(r1, h), max(c0, 0):min(c1, w)]
+        px, py = grid.origin[0] + (cc + 0.5) * res - o.x, grid.origin[1] + (rr + 0.5) * res - o.y
+        ct, st = math.cos(o.theta), math.sin(o.theta)
+        # A square touching the box has its centre within the box grown by half its diagonal.
+        grow = res / math.sqrt(2.0)
+        inside = (np.abs(ct * px + st * py) <= o.length / 2 + grow) & (np.abs(-st * px + ct * py) <= o.width / 2 + grow)
+        data[rr[inside], cc[inside]] = 100
+    return GridMap(data, res, grid.origin, grid.name, dict(grid.meta))
+
+
 def goal_problem(grid: GridMap, goal) -> str:
     """Why no plan can end at ``goal`` (x, y) in ``grid``, or "" when its cell is free."""
     gx, gy = float(goal[0]), float(goal[1])

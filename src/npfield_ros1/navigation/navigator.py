@@ -18,7 +18,7 @@ from npfield_ros1.geometry import ObstacleSet
 from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.navigation.config import NavigatorConfig
 from npfield_ros1.navigation.errors import NavigationError
-from npfield_ros1.navigation.grids import goal_problem, overlay
+from npfield_ros1.navigation.grids import goal_problem, overlay, with_people
 from npfield_ros1.navigation.recovery import STOP, make_behaviors
 from npfield_ros1.planners.base import RobotState, VelocityCommand, World
 
@@ -67,6 +67,7 @@ class Navigator:
         self.planner_pool = planner_pool
         self._pending = None  # the Future of the plan being made on planner_pool
         self._walker_near = ""  # this cycle: why the recovery behaviours are held off ("": they are not)
+        self._standing = []  # this cycle's standing people (MovingObstacles)
         self.behaviors = make_behaviors(cfg.recovery_behaviors, cfg.recovery, cfg.footprint, clear_costmaps)
         self.clock = clock  # perf_counter-like, for the solve time; None: time.perf_counter
         self.compute_time = 0.0  # s the local planner's last cycle took (a command's delay when none is given)
@@ -141,6 +142,8 @@ class Navigator:
             world_grid = global_grid if local_grid is None else overlay(global_grid, local_grid, local_pose)
         if self.state == PLANNING:
             return self._planning(now, pose, global_grid)
+        # Standing people, whom a recovery's rotation or back-up is checked against.
+        self._standing = [o for o in obstacles.obstacles if o.speed < self.cfg.recovery_still_speed]
         if self.state == RECOVERING:
             return self._recovering(now, pose, world_grid)
         return self._controlling(now, pose, velocity, global_grid, local_grid, world_grid, obstacles,
@@ -297,12 +300,12 @@ class Navigator:
         return made
 
     def _near_walker(self, pose, obstacles) -> str:
-        """A note naming the nearest tracked walker that holds the recovery behaviours off
-        (moving within recovery_walker_range, standing within recovery_standing_range), else ""."""
+        """A note naming the nearest moving tracked walker within recovery_walker_range,
+        which holds the recovery behaviours off, else "". Standing people do not: they are
+        obstacles in the grid the behaviours check (``with_people``)."""
         c = self.cfg
-        near = [math.hypot(o.x - pose[0], o.y - pose[1]) for o in obstacles.obstacles]
-        near = [d for d, o in zip(near, obstacles.obstacles)
-                if d < (c.recovery_walker_range if o.speed >= c.recovery_still_speed else c.recovery_standing_range)]
+        near = [math.hypot(o.x - pose[0], o.y - pose[1]) for o in obstacles.obstacles if o.speed >= c.recovery_still_speed]
+        near = [d for d in near if d < c.recovery_walker_range]
         return "recovery held off: a walker %.1f m away" % min(near) if near else ""
 
     def _held(self, now, pose) -> bool:
@@ -323,7 +326,7 @@ class Navigator:
         if self.cfg.recovery_behavior_enabled and self.recovery_index < len(self.behaviors):
             self.behavior = self.behaviors[self.recovery_index]
             self.recovery_index += 1
-            self.behavior.start(now, pose, grid)
+            self.behavior.start(now, pose, grid if grid is None else with_people(grid, self._standing))
             self.state, self.message = RECOVERING, "%s; recovery %s" % (reason, self.behavior.name)
             return STOP, self._status()
         tried = len(self.behaviors) if self.cfg.recovery_behavior_enabled else 0
@@ -342,7 +345,7 @@ class Navigator:
                 self.state, self.message = PLANNING, "planning"
                 self.plan_start, self.planning_retries = now, 0
             return STOP, self._status(self._walker_near)
-        cmd, done = self.behavior.step(now, pose, grid)
+        cmd, done = self.behavior.step(now, pose, grid if grid is None else with_people(grid, self._standing))
         if not done:
             return cmd, self._status()
         note = self.behavior.note

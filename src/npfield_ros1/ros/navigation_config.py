@@ -77,7 +77,7 @@ def read_config(params: dict, where: str = "move_base"):
             nav["footprint"] = fp
     for k in ("planner_frequency", "planner_patience", "controller_patience", "oscillation_timeout",
               "oscillation_distance", "controller_frequency", "xy_goal_tolerance", "yaw_goal_tolerance",
-              "recovery_walker_range", "recovery_standing_range", "recovery_still_speed"):
+              "recovery_walker_range", "recovery_still_speed"):
         if isinstance(nav.get(k), int) and not isinstance(nav.get(k), bool):
             nav[k] = float(nav[k])  # roslaunch gives "10" as an int; move_base reads doubles
     node = {k: v for k, v in params.items() if k in node_keys}

@@ -308,29 +308,37 @@ def test_a_plan_made_on_the_planners_thread_never_holds_up_a_cycle():
 
 
 def test_no_recovery_behaviour_moves_the_robot_while_a_walker_is_near():
-    # A rotation or back-up does not look at walkers: with one tracked within
-    # recovery_walker_range the local planner (whose escapes do) keeps control, and a
-    # behaviour under way stops when one comes near.
+    # A rotation or back-up cannot dodge: with a walker moving within
+    # recovery_walker_range the local planner (whose escapes look at walkers) keeps
+    # control, and a behaviour under way stops when one comes near. A person standing by
+    # the robot is an obstacle the behaviours are checked against instead.
     from npfield_ros1.geometry import MovingObstacle, ObstacleSet
+    from npfield_ros1.navigation.grids import with_people
 
     grid = open_grid()
-    near = ObstacleSet([MovingObstacle(4.2, 3.0, math.pi, 0.0, 0.0)])  # 1.2 m from the robot, standing
+    walking = ObstacleSet([MovingObstacle(4.5, 3.0, math.pi, -0.5, 0.0)])  # 1.5 m away, coming
     nav = Navigator(NavigatorConfig(controller_patience=0.5), theta_star(), FailingPlanner())
     nav.set_goal((6.0, 3.0, 0.0), 0.0)
-    states = [nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, near)[1].state for k in range(40)]
+    states = [nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, walking)[1].state for k in range(40)]
     assert RECOVERING not in states and states[-1] == CONTROLLING  # 4 s, eight times the patience
     k = 40
-    while nav.state != RECOVERING:  # the walker gone: the behaviours run as before
+    while nav.behavior is None or nav.behavior.name != "rotate":  # the walker gone: the behaviours run
         nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, ObstacleSet())
         k += 1
-    while nav.behavior is None or nav.behavior.name != "rotate":
-        nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, ObstacleSet())
-        k += 1
-    cmd, st = nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, near)  # a walker comes near mid-rotation
-    assert st.state == CONTROLLING and (cmd.v, cmd.w) == (0.0, 0.0) and "walker 1.2 m away" in st.message
+    cmd, st = nav.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, walking)  # a walker comes near mid-rotation
+    assert st.state == CONTROLLING and (cmd.v, cmd.w) == (0.0, 0.0) and "walker 1.5 m away" in st.message
     assert nav.behavior is None
-    # A person standing 2 m away does not hold the behaviours off; walking there, they do.
-    standing = ObstacleSet([MovingObstacle(5.0, 3.0, math.pi, 0.0, 0.0)])
-    walking = ObstacleSet([MovingObstacle(5.0, 3.0, math.pi, -0.5, 0.0)])
+    # Standing 0.9 m away (inside the 0.6 m disc the turning body sweeps plus the person's
+    # box): the rotation is refused as next to a wall, not started.
+    standing = ObstacleSet([MovingObstacle(3.9, 3.0, math.pi, 0.0, 0.0)])
     assert nav._near_walker((3.0, 3.0, 0.0), standing) == ""
-    assert "walker 2.0 m away" in nav._near_walker((3.0, 3.0, 0.0), walking)
+    marked = with_people(grid, standing.obstacles)
+    assert marked.data[30, 39] == 100 and grid.data[30, 39] == 0 and marked.data[30, 33] == 0
+
+    def turns(people):
+        nav2 = Navigator(NavigatorConfig(controller_patience=0.5, recovery_behaviors=["rotate"]), theta_star(),
+                         FailingPlanner())
+        nav2.set_goal((6.0, 3.0, 0.0), 0.0)
+        return [nav2.step(0.1 * k, (3.0, 3.0, 0.0), (0.0, 0.0), grid, grid, people)[0].w for k in range(40)]
+
+    assert any(turns(ObstacleSet())) and not any(turns(standing))
