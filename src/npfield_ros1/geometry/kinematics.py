@@ -88,7 +88,8 @@ def _rk4_one(x, y, th, v, a, w, h, substeps):
 def exact_step(state, u, dt: float) -> np.ndarray:
     """Closed-form solution for constant (a, omega) when a = 0, else fine RK4.
 
-    Used by the tests as the analytic reference of the integrators.
+    The analytic reference of the integrators in the tests, and the arc a base drives on
+    at its current speed while a delayed command is on its way (planners.local_common).
     """
     x, y, th, v = [float(c) for c in state]
     a, w = float(u[0]), float(u[1])

@@ -8,6 +8,7 @@ import numpy as np
 
 from npfield_ros1.config import from_dict
 from npfield_ros1.geometry import ObstacleSet, validate_path
+from npfield_ros1.geometry.kinematics import exact_step
 from npfield_ros1.maps import GridMap, crop_cells
 from npfield_ros1.planners.base import RobotState, VelocityCommand, World
 from npfield_ros1.planners.errors import PlannerError
@@ -87,14 +88,9 @@ def delayed(state: RobotState, world: World):
     d = float(world.delay)
     if not (d > 0.0 and math.isfinite(d)):
         return state, world
-    v, w, th = state.v, state.w, state.theta
-    if abs(w) < 1e-6:
-        x, y, th2 = state.x + v * d * math.cos(th), state.y + v * d * math.sin(th), th
-    else:
-        th2 = th + w * d
-        x, y = state.x + v / w * (math.sin(th2) - math.sin(th)), state.y - v / w * (math.cos(th2) - math.cos(th))
+    x, y, th, _ = exact_step(state.as_array(), (0.0, state.w), d)  # the arc at constant (v, omega)
     moved = ObstacleSet([replace(o, x=o.x + o.vx * d, y=o.y + o.vy * d) for o in world.obstacles.obstacles])
-    return (RobotState(x, y, math.atan2(math.sin(th2), math.cos(th2)), v, w),
+    return (RobotState(float(x), float(y), math.atan2(math.sin(th), math.cos(th)), state.v, state.w),
             replace(world, obstacles=moved, t=world.t + d, delay=0.0))
 
 

@@ -154,6 +154,9 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
     told_at = [-math.inf] * len(walkers)  # per walker: the last call whose obstacles held it
     tracked, bearing = None, math.nan
 
+    def ticks(seconds):  # physics steps until a command computed for that long acts (the first one after it)
+        return int(math.ceil(seconds / dt_p - 1e-9))
+
     def clearances(k):
         fp = transform_points(poly, (x, y, th))
         obs = ObstacleSet([wk.obstacle(k * dt_p) for wk in walkers])
@@ -184,8 +187,7 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
             _note_told(walkers, seen, t, told_at, cfg.track_match)
             # The delay this command will have, as the planner can know it: the fixed one,
             # else the last cycle's compute time (the physics step it acts at included).
-            expect = fixed_delay if fixed_delay is not None else (lat[-1] if lat else 0.0)
-            expect = math.ceil(expect / dt_p - 1e-9) * dt_p
+            expect = ticks(fixed_delay if fixed_delay is not None else (lat[-1] if lat else 0.0)) * dt_p
             t0 = clock()
             cmd, info = local_planner.compute_velocity_commands(state, World(grid, seen, t, expect))
             c = clock() - t0
@@ -196,7 +198,7 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
                 break
             traj.append([t, x, y, th, v, w])
             hist.append((t, x, y))
-            delay = int(math.ceil((c if fixed_delay is None else fixed_delay) / dt_p - 1e-9))
+            delay = ticks(c if fixed_delay is None else fixed_delay)
             pending.append((k + delay, float(cmd.v), float(cmd.w)))
             next_call = k + max(ticks_per_call, delay)
         else:
