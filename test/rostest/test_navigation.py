@@ -10,6 +10,9 @@ set is refused) or
 no ground-truth contact, a positive minimum clearance) or ``doorway`` (the stack on RTAB-Map's
 interfaces, the local costmap fed by the second RTAB-Map's local grid: ``~goal`` reached
 through the doorway ``~door`` within ``~time_limit`` without a contact) or
+``walkers`` (``~goal`` through the crossing of all three walkers' tracks: SUCCEEDED within
+``~time_limit`` without a contact, each walker having come within ``~walker_range`` of the
+robot on the way) or
 ``interfaces`` (malformed input counted, preempt by a second goal, cancel stops the base
 within 0.2 s, in-wall, off-map and unreachable goals ABORTED with a reason, make_plan,
 clear_costmaps, move_base_simple/goal, /diagnostics) or ``faults`` (on the way to the goal
@@ -55,6 +58,7 @@ class Collisions:
     def __init__(self, track_limit=20000):
         self.seen = self.any = False
         self.pose = self.walkers = None  # the newest ground truth, to say where a collision was
+        self.closest = {}  # walker id -> the smallest centre distance from the robot seen
         self.contacts = None  # the newest contact counter
         self.min_clearance = float("inf")
         self.track, self.track_limit = [], track_limit  # ground-truth (x, y), bounded
@@ -79,6 +83,11 @@ class Collisions:
 
     def _walkers(self, m):
         self.walkers = m
+        if self.pose is not None:
+            p = self.pose.pose.position
+            for w in map(obstacle_from_msg, m.obstacles):
+                d = math.hypot(w.x - p.x, w.y - p.y)
+                self.closest[w.id] = min(self.closest.get(w.id, float("inf")), d)
 
     def _cb(self, m):
         self.seen = True
@@ -220,6 +229,28 @@ class TestNavigation(unittest.TestCase):
         self._assert_arrived_safely(done, 90.0, contacts)
         rospy.loginfo("navigation: %s reached the goal in %.1f s, minimum clearance %.3f m" % (
             planner, elapsed, self.collisions.min_clearance))
+
+    def test_three_walkers(self):
+        if self.case != "walkers":
+            self.skipTest("case %s" % self.case)
+        gx, gy, gyaw = [float(v) for v in rospy.get_param("~goal")]
+        limit = float(rospy.get_param("~time_limit"))
+        near = float(rospy.get_param("~walker_range"))
+        self._wait_plannable(gx, gy)
+        contacts = self._contacts_now()
+        self.collisions.closest.clear()
+        t0 = time.time()
+        done, _, _ = self._run(move_base_goal(gx, gy, gyaw), limit)
+        elapsed = time.time() - t0
+        self._assert_arrived_safely(done, limit, contacts)
+        closest = dict(self.collisions.closest)
+        rospy.loginfo("navigation: three walkers, goal in %.1f s, closest approach per walker %s, minimum "
+                      "clearance %.3f m" % (elapsed, {k: round(v, 2) for k, v in sorted(closest.items())},
+                                            self.collisions.min_clearance))
+        # The walkers were met on the way, not avoided by timing: each came that close.
+        self.assertEqual(len(closest), 3, "walkers seen: %s" % sorted(closest))
+        far = {k: round(v, 2) for k, v in closest.items() if v > near}
+        self.assertEqual(far, {}, "walkers that never came within %.1f m of the robot" % near)
 
     def _connected(self, node, topic):
         """Whether ``node`` has a live inbound connection on ``topic`` (its bus info)."""
