@@ -96,13 +96,19 @@ class Fallbacks:
         chosen, best_key, safe_escapes, held = None, None, [], None
         escaping = plan is not None and plan.limits is self.escape
         queue = candidates + evasions
-        for cand in iter_growing(queue):
+        checked = dict(known or {})  # name -> (X, verdict)
+        for i, cand in enumerate(iter_growing(queue)):
             name, Uc, n_plan, shift, lim, _ = cand
-            if known and name in known:
-                Xc, v = known[name]
-            else:
-                Xc = ex.rollout(x0, Uc, n_plan, shift, lim)
-                v = self.safety.check(Xc, obstacles)
+            if name not in checked:
+                # This candidate and the rest of its kind (the fallbacks, or the escapes)
+                # in one batched check: the order of the choice is unchanged, the checks
+                # cost a fraction of one by one.
+                kind = name.startswith("evade_")
+                todo = [q for q in queue[i:] if q[0].startswith("evade_") == kind and q[0] not in checked]
+                Xs = [ex.rollout(x0, q[1], q[2], q[3], q[4]) for q in todo]
+                for q, Xq, vq in zip(todo, Xs, self.safety.check_many(Xs, obstacles)):
+                    checked[q[0]] = (Xq, vq)
+            Xc, v = checked[name]
             if name.startswith("evade_") and not name.endswith("_short") and v.first_wall is not None \
                     and min(n_plan, v.first_wall - 2) >= 1:
                 # An escape that meets a wall only seconds on (backing down a corridor from a

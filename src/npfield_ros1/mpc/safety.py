@@ -10,12 +10,14 @@ evade instead.
 import math
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 
 from npfield_ros1.geometry import ObstacleSet, transform_points
 from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.maps import GridMap, crop_cells
 from npfield_ros1.potential import FootprintChecker
+from npfield_ros1.potential.reference import occupancy_mask
 
 
 @dataclass
@@ -51,50 +53,88 @@ class SafetyCheck:
         c0 = int(math.floor((centre[0] - half - grid.origin[0]) / res))
         r0 = int(math.floor((centre[1] - half - grid.origin[1]) / res))
         self.grid = crop_cells(grid, r0, c0, n, n)
+        # Distance [m] from each crop cell's centre to the nearest occupied cell's centre,
+        # the crop's outside counting as occupied: a pose whose cell lies farther than the
+        # footprint's radius, the margin and two half-diagonals (the pose within its cell,
+        # the square around its centre) is clear without the exact test, which costs most
+        # of a check and is needed only next to walls.
+        occ = np.pad(occupancy_mask(self.grid.data, True), 1, constant_values=True)
+        free = cv2.distanceTransform((~occ).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        self._wall_far = free[1:-1, 1:-1].astype(np.float64) * res - math.sqrt(2.0) * res - 1e-6
+
+    def _clear(self, poses, margin):
+        """(P,) bool: the footprint at map poses (P, 3) clear of the crop by > margin, the
+        exact test (:class:`FootprintChecker`) only for poses near a wall."""
+        g = self.grid
+        res = g.resolution
+        r = np.floor((poses[:, 1] - g.origin[1]) / res).astype(np.int64)
+        c = np.floor((poses[:, 0] - g.origin[0]) / res).astype(np.int64)
+        h, w = self._wall_far.shape
+        inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+        far = np.zeros(len(poses), bool)
+        far[inside] = self._wall_far[r[inside], c[inside]] > self.checker.radius + margin
+        ok = np.ones(len(poses), bool)
+        near = ~far
+        if near.any():
+            ok[near] = self.checker.clear(g, poses[near], margin)
+        return ok
 
     def _dense(self, X):
-        """Poses (N, S, 3) between stages, ending at each stage: a 1 m body turning near a
-        corner can touch it between two 0.5 s samples."""
+        """Poses (M, N, S, 3) between stages, ending at each stage, for M plans (M, N+1, 4):
+        a 1 m body turning near a corner can touch it between two 0.5 s samples."""
         s = self.substeps
         t = np.linspace(0.0, 1.0, s, endpoint=False)[1:]
-        a, b = X[:-1, None, :3], X[1:, None, :3]
+        a, b = X[:, :-1, None, :3], X[:, 1:, None, :3]
         d = b - a
         d[..., 2] = wrap_angle(d[..., 2])
-        between = a + t[None, :, None] * d
-        return np.concatenate([between, b], axis=1)
+        between = a + t[None, None, :, None] * d
+        return np.concatenate([between, b], axis=2)
 
     def check(self, X, obstacles: ObstacleSet, wall_margin=None) -> SafetyVerdict:
         """``wall_margin``: instead of the configured one (a creep through a tight passage)."""
-        X = np.asarray(X, dtype=np.float64)
-        n = len(X) - 1
-        dense = self._dense(X)  # (N, S, 3)
+        return self.check_many([X], obstacles, wall_margin)[0]
+
+    def check_many(self, plans, obstacles: ObstacleSet, wall_margin=None) -> list:
+        """One :class:`SafetyVerdict` per plan of ``plans`` (each (N+1, 4), one N): all
+        their footprints go through one vectorised pass, a fraction of the time of
+        checking them one by one (the fallbacks check some twenty candidates)."""
+        if len(plans) == 0:
+            return []
+        X = np.asarray(plans, dtype=np.float64)  # (M, N+1, 4)
+        m, n = X.shape[0], X.shape[1] - 1
+        dense = self._dense(X)  # (M, N, S, 3)
         margin = self.wall_margin if wall_margin is None else float(wall_margin)
-        wall_ok = self.checker.clear(self.grid, dense.reshape(-1, 3), margin).reshape(n, -1).all(axis=1)
-        first_obs = clearance = math.inf
+        wall_ok = self._clear(dense.reshape(-1, 3), margin).reshape(m, n, -1).all(axis=2)  # (M, N)
+        first_obs = np.full(m, math.inf)
+        clearance = np.full(m, math.inf)
         if len(obstacles):
             # Obstacles against the sub-steps too: a 1.2 m/s walker crosses 0.6 m in a stage.
             sub = np.linspace(0.0, 1.0, self.substeps + 1)[1:]
-            t_dense = ((np.arange(n)[:, None] + sub[None, :]) * self.dt).ravel()
-            rob = transform_points(self.footprint, dense.reshape(-1, 3))  # (N * S, K, 2)
+            t_plan = ((np.arange(n)[:, None] + sub[None, :]) * self.dt).ravel()  # (N * S,)
+            t_dense = np.tile(t_plan, m)
+            rob = transform_points(self.footprint, dense.reshape(-1, 3))  # (M * N * S, K, 2)
             # The prediction as tracked grades plans that all fail the margins: the one
             # that keeps farthest from where the walker is heading is chosen.
-            d_dense = obstacles.footprint_distances(rob, t_dense)  # (N * S,)
-            clearance = float(d_dense.min())
+            d_dense = obstacles.footprint_distances(rob, t_dense).reshape(m, -1)  # (M, N * S)
+            clearance = d_dense.min(axis=1)
             if self.speed_margin > 0:
                 # A fast walker can turn or speed up before the next cycle sees it: its box
                 # grows with its speed (0.3 m/s: +8 cm a side; 1.2 m/s: +30 cm).
                 grown = ObstacleSet([replace(o, length=o.length + 2 * self.speed_margin * o.speed,
                                              width=o.width + 2 * self.speed_margin * o.speed)
                                      for o in obstacles.obstacles])
-                d_dense = grown.footprint_distances(rob, t_dense)
+                d_dense = grown.footprint_distances(rob, t_dense).reshape(m, -1)
             hit = d_dense <= self.obstacle_margin
-            if hit.any():
-                first_obs = float(t_dense[int(np.argmax(hit))])
-            d = d_dense.reshape(n, -1).min(axis=1)  # (N,)
+            first_obs = np.where(hit.any(axis=1), t_plan[np.argmax(hit, axis=1)], math.inf)
+            d = d_dense.reshape(m, n, -1).min(axis=2)  # (M, N)
         else:
-            d = np.full(n, np.inf)
-        bad = ~wall_ok | (d <= self.obstacle_margin)
-        first = int(np.argmax(bad)) + 1 if bad.any() else None
-        first_wall = None if wall_ok.all() else int(np.argmax(~wall_ok)) + 1
-        return SafetyVerdict(not bad.any(), first, bool(wall_ok.all()), float(d.min()) if n else math.inf, first_obs,
-                             clearance, first_wall)
+            d = np.full((m, n), np.inf)
+        bad = ~wall_ok | (d <= self.obstacle_margin)  # (M, N)
+        out = []
+        for i in range(m):
+            first = int(np.argmax(bad[i])) + 1 if bad[i].any() else None
+            first_wall = None if wall_ok[i].all() else int(np.argmax(~wall_ok[i])) + 1
+            out.append(SafetyVerdict(not bad[i].any(), first, bool(wall_ok[i].all()),
+                                     float(d[i].min()) if n else math.inf, float(first_obs[i]),
+                                     float(clearance[i]), first_wall))
+        return out

@@ -51,6 +51,36 @@ def test_a_turn_that_swings_a_corner_into_the_wall_between_stages_is_unsafe():
     assert chk.check(np.array([[3.0, 3.0, 0.0, 0.0], [3.0, 3.1, 0.2, 0.0]]), ObstacleSet()).safe
 
 
+def test_plans_checked_together_get_the_verdicts_of_the_exact_test_pose_by_pose():
+    # Random plans in a room with clutter, two walkers: the batched check, whose exact wall
+    # test runs only next to walls, against the footprint tested at every sub-step pose.
+    rng = np.random.default_rng(3)
+    data = (rng.random((60, 80)) < 0.004).astype(np.int8) * 100
+    data[:, 70:] = 100
+    grid = GridMap(data, 0.1)
+    chk = SafetyCheck(FOLDED, 0.5, 5, 0.03, 0.1, 2.5, 0.25)
+    chk.prepare(grid, (3.0, 3.0))
+    walkers = ObstacleSet([MovingObstacle(x=5.0, y=3.5, theta=math.pi, vx=-1.2, vy=0.0, id=1),
+                           MovingObstacle(x=3.5, y=1.0, theta=1.6, vx=0.0, vy=0.8, id=2)])
+    plans = []
+    for _ in range(40):
+        th = 3.0 * rng.random() + np.cumsum(rng.normal(0.0, 0.4, 11))
+        v = rng.uniform(-0.5, 1.0, 11)
+        plans.append(np.column_stack([3.0 + np.cumsum(np.cos(th) * v * 0.5), 3.0 + np.cumsum(np.sin(th) * v * 0.5),
+                                      th, v]))
+    together = chk.check_many(plans, walkers)
+    kinds = set()
+    for X, v in zip(plans, together):
+        dense = chk._dense(X[None])[0]  # (N, S, 3)
+        exact = chk.checker.clear(chk.grid, dense.reshape(-1, 3), 0.03).reshape(len(X) - 1, -1).all(axis=1)
+        assert v.wall_clear == bool(exact.all())
+        assert v.first_wall == (None if exact.all() else int(np.argmax(~exact)) + 1)
+        assert v == chk.check(X, walkers)
+        kinds.add((v.safe, v.wall_clear))
+    assert len(kinds) >= 3  # safe, walls hit and walkers hit all occur
+    assert chk.check_many([], walkers) == []
+
+
 @pytest.fixture(scope="module")
 def mpc():
     from npfield_ros1.models.inference import NeuralPotential
