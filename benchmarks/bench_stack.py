@@ -31,6 +31,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "benchmarks" / "results" / "stack"
 PLANNERS = ("npfield_ros1/NPFieldGPT", "npfield_ros1/NPFieldDynamicMLP", "npfield_ros1/MPPI")
+PERIOD = 0.1  # s: sim_navigation.launch's controller_frequency, 10 Hz
 GOALS = ((7.0, 2.0, 0.0), (2.0, 6.0, math.pi))  # across walker 1's track and back (the rostest's goal)
 
 
@@ -70,12 +71,15 @@ def _drive(planner: str, seconds: float) -> dict:
                 raise
             time.sleep(0.5)
     lock = threading.Lock()
-    rows, collided = [], [False]
+    rows, collided, overran = [], [False], {}
 
     def on_stats(m):
         if m.state == "CONTROLLING":
             with lock:
                 rows.append((m.latency, m.solve_time, m.cycle_time, m.missed_cycles))
+                if m.cycle_time > PERIOD:  # which cycles overran: the plugin's status says why
+                    kind = m.planner_status.split(":")[0] + (":fallback" if m.fallback else "")
+                    overran[kind] = overran.get(kind, 0) + 1
 
     rospy.Subscriber("/move_base/stats", NavigationStats, on_stats, queue_size=100)
     rospy.Subscriber("/husky_sim/ground_truth/collision", Bool, lambda m: collided.__setitem__(0, collided[0] or m.data))
@@ -108,7 +112,11 @@ def _drive(planner: str, seconds: float) -> dict:
             "solve_ms": {"median": round(float(np.median(solve)), 1), "p95": round(float(np.percentile(solve, 95)), 1)},
             # the whole control cycle (inputs, navigator, plugin, publishing): latency minus this is the inputs' age
             "cycle_ms": {"median": round(float(np.median(cycle)), 1), "p95": round(float(np.percentile(cycle, 95)), 1)},
-            "missed_cycles": int(a[-1, 3] - a[0, 3]), "collision": bool(collided[0]),
+            "cycle_max_ms": round(float(cycle.max()), 1),
+            "missed_cycles": int(a[-1, 3] - a[0, 3]),
+            # cycles whose own time passed the period, by plugin status (the rest of the missed
+            # ones started late: the loop's thread waited for the CPU or the interpreter)
+            "overran_by_status": dict(sorted(overran.items())), "collision": bool(collided[0]),
             "load_average": [round(v, 2) for v in os.getloadavg()]}
 
 

@@ -27,6 +27,9 @@ npfield_ros1/NPFieldDynamicMLP: &npfield
     mode: rti
     rti_iterations: 2
     qp_solver: daqp
+    # s of the 0.1 s period a cycle may spend before its detour solves are left out (the
+    # node's own work takes the rest): a late command is what a walker does not wait for
+    cycle_budget: 0.08
 npfield_ros1/NPFieldStaticMLP: *npfield
 npfield_ros1/NPFieldGPT:
   <<: *npfield

@@ -99,6 +99,10 @@ def _planner(name: str, cfg: BenchConfig, threads: int):
         if cfg.goal_yaw_tolerance is not None:
             goal["yaw_tolerance"] = cfg.goal_yaw_tolerance
         conf["goal"] = goal
+        if cfg.latency != "measured" and isinstance(conf.get("mpc"), dict):
+            # Compute time not simulated: a run must not depend on this machine's speed, as
+            # the MPC's cycle budget would make it (the budget is never reached there).
+            conf["mpc"] = dict(conf["mpc"], cycle_budget=0.0)
         local = create_planner(name, conf)
         _CACHE[key] = _navigated(local, cfg, data) if cfg.navigator else local
     return _CACHE[key]

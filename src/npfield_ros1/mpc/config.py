@@ -80,6 +80,12 @@ class MPCConfig:
     # and the time they take delays the very command that must evade
     detour_iterations: int = 2
     detour_release: float = 3.0  # m: a chosen detour side is kept until no obstacle is this close ahead
+    # s of the cycle the detour solves may fill, counted from the cycle's start with a
+    # side's expected cost (the main solve's time per SQP step) and fallback_reserve
+    # (planners.yaml: 0.08 of the 10 Hz period). 0, the default: no limit, so a caller
+    # that simulates no compute time (tests, the benchmark's ignore) plans alike anywhere
+    cycle_budget: float = 0.0
+    fallback_reserve: float = 0.03  # s the fallbacks' batched rollouts and checks take in an unsafe cycle
 
     def __post_init__(self):
         if self.horizon < 1 or not self.dt > 0:
@@ -94,11 +100,12 @@ class MPCConfig:
                self.walker_clearance, self.walker_range, self.still_speed, self.people_behind, self.align_angle,
                self.corner_angle, self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance,
                self.follow_lookahead, self.evade_commit, self.evade_hold, self.tight_room, self.tight_reach,
-               self.tight_margin, self.stall_time) < 0 \
+               self.tight_margin, self.stall_time, self.cycle_budget, self.fallback_reserve) < 0 \
                 or not self.tight_speed > 0 or not self.tight_arrive > 0 or not self.tight_align > 0 \
                 or not self.stall_distance > 0 or not self.stall_progress > 0 \
                 or self.check_substeps < 1 or not self.corner_yaw_rate > 0 or not self.back_off_speed > 0:
-            raise ConfigError("mpc: the margins, walker terms, corner and tight-passage terms and evade_reverse_speed "
+            raise ConfigError("mpc: the margins, walker terms, corner and tight-passage terms, evade_reverse_speed, "
+                              "cycle_budget and fallback_reserve "
                               "must be >= 0, check_substeps >= 1, corner_yaw_rate, back_off_speed, tight_speed, "
                               "tight_arrive, tight_align, stall_distance and stall_progress > 0")
         try:

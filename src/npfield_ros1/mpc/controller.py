@@ -138,6 +138,7 @@ class NPFieldMPC:
         fallback = None
         verdict = None
         t_detour = 0.0
+        skipped = 0  # detour sides left out for the cycle budget
         known = {}  # candidates already rolled out and checked this cycle: name -> (X, verdict)
         if status == "solver_failed" or not np.all(np.isfinite(U)):
             fallback = "solver_failed"
@@ -149,9 +150,16 @@ class NPFieldMPC:
             if not verdict.safe and verdict.wall_clear and c.detour_offset > 0:
                 # Blocked by a moving obstacle: a local cost cannot pick a side when the
                 # walker comes head-on, so try the reference shifted to either side.
+                per_step = (t_solve - t_enc) / max(1, iters)  # s per SQP step, measured now
                 for side, sign in (("right", -1.0), ("left", 1.0)):
                     if self.detour is not None and self.detour[0] == side:
                         continue  # that is what was just solved
+                    if c.cycle_budget > 0 and (time.perf_counter() - t_start + per_step * c.detour_iterations
+                                               + c.fallback_reserve > c.cycle_budget):
+                        # No time left for this side: the command that must brake or evade
+                        # would come a cycle late, which the walker does not wait for.
+                        skipped += 1
+                        continue
                     det = self.sqp.solve(x0, self._shifted(ref, sign), ctx, window, U,
                                          budget=c.detour_iterations, walkers=walkers)
                     iters += det.iterations
@@ -208,7 +216,7 @@ class NPFieldMPC:
             "status": status, "iterations": iters, "ok": fallback is None,
             "time_crop": t_crop - t_start, "time_encode": t_enc - t_crop, "time_solve": t_solve - t_enc,
             "time_check": t_end - t_solve,  # safety check, detour candidates and fallbacks
-            "time_detour": t_detour, "time_fallback": t_fb,
+            "time_detour": t_detour, "time_fallback": t_fb, "detours_skipped": skipped,
             "time_total": t_end - t_start, "safe": verdict.safe, "wall_clear": verdict.wall_clear,
             "min_obstacle_distance": verdict.min_obstacle_distance, "limits": limits, "v_bounds": v_bounds,
             "potential": vals.tolist(), "reference": ref, "window_origin": window.origin.tolist(),

@@ -99,6 +99,36 @@ def test_head_on_walker_passed_on_one_kept_side():
     assert mpc_statuses[-1] == "ok"  # released once the walker is behind
 
 
+def test_detour_solves_are_left_out_when_the_cycle_budget_is_spent():
+    # The head-on walker of the test above: with no budget the detour sides are solved;
+    # with a budget already spent by the main solve they are left out, and the robot still
+    # keeps clear of the walker (braking and the escapes remain).
+    data = np.zeros((60, 80), np.int8)
+    data[0, :] = data[-1, :] = 100
+    walker = MovingObstacle(7.5, 3.0, math.pi, -0.3, 0.0)
+    runs = {}
+    for budget in (0.0, 1e-6):
+        p = create_planner("npfield_ros1/NPFieldDynamicMLP", {"mpc": {"cycle_budget": budget}})
+        infos = []
+        inner = p.compute_velocity_commands
+
+        def record(state, world, inner=inner, infos=infos):
+            cmd, info = inner(state, world)
+            infos.append(info)
+            return cmd, info
+
+        p.compute_velocity_commands = record
+        r = run_episode(p, GridMap(data, 0.1), (1.0, 3.0, 0.0), (7.0, 3.0), [walker], FOLDED, max_time=60)
+        runs[budget] = (r, infos)
+    r, infos = runs[0.0]
+    assert any("detour" in i.get("status", "") for i in infos)
+    assert all(i.get("detours_skipped", 0) == 0 for i in infos)
+    r, infos = runs[1e-6]
+    assert not any("detour" in i.get("status", "") for i in infos)
+    assert any(i.get("detours_skipped", 0) == 2 for i in infos)
+    assert r.min_clearance_obstacles > 0.0, r.message
+
+
 def test_forced_solver_failure_falls_back(potential):
     mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
     grid = GridMap(np.zeros((60, 100), np.int8), 0.1)
