@@ -79,18 +79,24 @@ class ObstacleSet:
         d = [math.hypot(o.x - point[0], o.y - point[1]) for o in self.obstacles]
         return ObstacleSet([self.obstacles[i] for i in np.argsort(d)[:m]])
 
-    def footprint_distances(self, footprints: np.ndarray, times: Sequence[float]) -> np.ndarray:
+    def footprint_distances(self, footprints: np.ndarray, times: Sequence[float], pairs=None) -> np.ndarray:
         """(N,) distance [m] from footprint polygon n (N, K, 2), placed in this set's frame,
         to the nearest obstacle box at times[n] (0: touching; +inf without obstacles).
-        All N x M polygon pairs go through one vectorised call."""
+        All N x M polygon pairs go through one vectorised call; ``pairs`` (M, N) bool: only
+        those (a caller that has bounded which pairs can matter), the others +inf."""
         fp = np.asarray(footprints, dtype=np.float64)
         if not self.obstacles:
             return np.full(len(fp), np.inf)
         times = np.asarray(times, dtype=np.float64)
-        boxes = np.concatenate([transform_points(rectangle_polygon(o.length, o.width), o.pose_at(times))
-                                for o in self.obstacles])  # (M*N, 4, 2)
-        robots = np.concatenate([fp] * len(self.obstacles))  # (M*N, K, 2)
-        return polygon_distances(robots, boxes).reshape(len(self.obstacles), len(fp)).min(axis=0)
+        m = len(self.obstacles)
+        keep = np.ones((m, len(fp)), bool) if pairs is None else np.asarray(pairs, dtype=bool)
+        j_obs, i_fp = np.nonzero(keep)  # row-major: the pairs grouped by obstacle, in order
+        out = np.full((m, len(fp)), np.inf)
+        if len(i_fp):
+            boxes = np.concatenate([transform_points(rectangle_polygon(o.length, o.width), o.pose_at(times[keep[j]]))
+                                    for j, o in enumerate(self.obstacles)])  # (pairs, 4, 2)
+            out[j_obs, i_fp] = polygon_distances(fp[i_fp], boxes)
+        return out.min(axis=0)
 
     def predicted_poses(self, times: Sequence[float]) -> np.ndarray:
         """(M, T, 3) poses at ``times``."""

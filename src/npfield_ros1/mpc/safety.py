@@ -115,7 +115,23 @@ class SafetyCheck:
             rob = transform_points(self.footprint, dense.reshape(-1, 3))  # (M * N * S, K, 2)
             # The prediction as tracked grades plans that all fail the margins: the one
             # that keeps farthest from where the walker is heading is chosen.
-            d_dense = obstacles.footprint_distances(rob, t_dense).reshape(m, -1)  # (M, N * S)
+            # Only the footprint-box pairs that can be a plan's nearest or within the margin
+            # get the exact polygon distance, the rest cannot change a verdict: centre
+            # distance less both radii bounds a pair from below, plus the robot's radius
+            # from above (a box's centre lies in it).
+            rows = np.repeat(np.arange(m), n * self.substeps)  # (M * N * S,) plan of each pose
+            centres = obstacles.predicted_poses(t_dense)[..., :2]  # (O, M * N * S, 2)
+            cd = np.hypot(*np.moveaxis(centres - dense.reshape(-1, 3)[None, :, :2], 2, 0))  # (O, M * N * S)
+            r_robot = self.checker.radius
+            nearest = np.full(m, np.inf)
+            np.minimum.at(nearest, rows, (cd + r_robot).min(axis=0))  # (M,) a bound on each plan's nearest
+            bound = np.maximum(nearest, self.obstacle_margin)[rows] + 1e-9
+
+            def pairs(boxes):  # (O, M * N * S) bool
+                half = np.array([0.5 * math.hypot(o.length, o.width) for o in boxes.obstacles])
+                return cd - r_robot - half[:, None] <= bound[None, :]
+
+            d_dense = obstacles.footprint_distances(rob, t_dense, pairs(obstacles)).reshape(m, -1)  # (M, N * S)
             clearance = d_dense.min(axis=1)
             if self.speed_margin > 0:
                 # A fast walker can turn or speed up before the next cycle sees it: its box
@@ -123,7 +139,7 @@ class SafetyCheck:
                 grown = ObstacleSet([replace(o, length=o.length + 2 * self.speed_margin * o.speed,
                                              width=o.width + 2 * self.speed_margin * o.speed)
                                      for o in obstacles.obstacles])
-                d_dense = grown.footprint_distances(rob, t_dense).reshape(m, -1)
+                d_dense = grown.footprint_distances(rob, t_dense, pairs(grown)).reshape(m, -1)
             hit = d_dense <= self.obstacle_margin
             first_obs = np.where(hit.any(axis=1), t_plan[np.argmax(hit, axis=1)], math.inf)
             d = d_dense.reshape(m, n, -1).min(axis=2)  # (M, N)

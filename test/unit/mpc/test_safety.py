@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from npfield_ros1.geometry import MovingObstacle, ObstacleSet
+from npfield_ros1.geometry import MovingObstacle, ObstacleSet, transform_points
 from npfield_ros1.maps import GridMap
 from npfield_ros1.mpc import MPCConfig, NPFieldMPC
 from npfield_ros1.mpc.safety import SafetyCheck
@@ -75,6 +75,10 @@ def test_plans_checked_together_get_the_verdicts_of_the_exact_test_pose_by_pose(
         exact = chk.checker.clear(chk.grid, dense.reshape(-1, 3), 0.03).reshape(len(X) - 1, -1).all(axis=1)
         assert v.wall_clear == bool(exact.all())
         assert v.first_wall == (None if exact.all() else int(np.argmax(~exact)) + 1)
+        # The walkers as tracked, every footprint-box pair computed: the nearest is the same.
+        rob = transform_points(FOLDED, dense.reshape(-1, 3))
+        t = ((np.arange(len(X) - 1)[:, None] + np.linspace(0.0, 1.0, 6)[1:][None, :]) * 0.5).ravel()
+        assert v.clearance == float(walkers.footprint_distances(rob, t).min())
         assert v == chk.check(X, walkers)
         kinds.add((v.safe, v.wall_clear))
     assert len(kinds) >= 3  # safe, walls hit and walkers hit all occur
