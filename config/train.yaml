@@ -35,9 +35,14 @@ common:
 #    speeds (config/dataset.yaml), one thread each, side by side, on the shared 2-core
 #    machine shared with four other jobs. DynamicMLP: 2800 steps planned, stopped at 250 and
 #    resumed with --steps 2000 (~50 min); GPT: 1600 planned, resumed at 250 with --steps 1000
-#    and at 750 (~75 min). The DynamicMLP of this stage ships as models/dynamic_mlp_speed.pt
-#    (not the default: worse at 0.3 m/s, not yet measured in closed loop); the GPT of this
-#    stage was not shipped (worse at 0.3 m/s; README, accuracy). models/<variant>.pt are step 1's.
+#    and at 750 (~75 min). The GPT of this stage was not shipped (worse at 0.3 m/s; README,
+#    accuracy). models/<variant>.pt are step 1's.
+# 3. DynamicMLP only, continued from step 2 (--init the step-2 file): `stages: speed` again
+#    with --steps 3000 (~60 min, one thread, niced beside benchmarks), then
+#    `stages: speed_unfrozen` from that (run from a copy of this file with these values under
+#    `speed`), planned 3000, resumed at 750 with --steps 1500 and
+#    stopped at 1250 for the session's end. This ships as models/dynamic_mlp_speed.pt (not
+#    the default: slightly worse at 0.3 m/s, its closed-loop table is of step 2).
 static_mlp:
   steps: 4000
 dynamic_mlp:
@@ -51,6 +56,13 @@ dynamic_mlp:
       lambda_map: 0.0       # the encoders are fixed: nothing for the occupancy decoder to shape
       freeze: [map_enc, fp_enc, decoder]
       near_dynamic: 0.25    # the speed matters only near the walker's track
+    speed_unfrozen:         # after `speed`: every weight free, so the encoders can carry the speed too
+      init: ""              # required: --init the `speed` stage's checkpoint
+      steps: 3000
+      lr: 0.0003
+      warmup: 50
+      lambda_map: 1.0       # the encoders move again: keep the occupancy decoder's loss
+      near_dynamic: 0.25
 gpt:
   steps: 10000              # a GPT step costs ~2x an MLP step on the CPU
   queries_per_frame: 32     # 21 tokens per query: keep a step at about 1000 queries on a CPU
