@@ -10,14 +10,13 @@ evade instead.
 import math
 from dataclasses import dataclass, replace
 
-import cv2
 import numpy as np
 
 from npfield_ros1.geometry import ObstacleSet, transform_points
 from npfield_ros1.geometry.path import wrap_angle
 from npfield_ros1.maps import GridMap, crop_cells
 from npfield_ros1.potential import FootprintChecker
-from npfield_ros1.potential.reference import occupancy_mask
+from npfield_ros1.potential.reference import occupancy_mask, sdf_cells
 
 
 @dataclass
@@ -58,9 +57,9 @@ class SafetyCheck:
         # footprint's radius, the margin and two half-diagonals (the pose within its cell,
         # the square around its centre) is clear without the exact test, which costs most
         # of a check and is needed only next to walls.
-        occ = np.pad(occupancy_mask(self.grid.data, True), 1, constant_values=True)
-        free = cv2.distanceTransform((~occ).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        self._wall_far = free[1:-1, 1:-1].astype(np.float64) * res - math.sqrt(2.0) * res - 1e-6
+        # (sdf_cells: centre distance less half a cell for free cells, <= 0 for occupied.)
+        sdf = sdf_cells(occupancy_mask(self.grid.data, True), edge_occupied=True).astype(np.float64)
+        self._wall_far = (sdf + 0.5) * res - math.sqrt(2.0) * res - 1e-6
 
     def _clear(self, poses, margin):
         """(P,) bool: the footprint at map poses (P, 3) clear of the crop by > margin, the
