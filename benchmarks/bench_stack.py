@@ -35,13 +35,14 @@ PERIOD = 0.1  # s: sim_navigation.launch's controller_frequency, 10 Hz
 GOALS = ((7.0, 2.0, 0.0), (2.0, 6.0, math.pi))  # across walker 1's track and back (the rostest's goal)
 
 
-def _one(planner: str, port: int, seconds: float) -> dict:
+def _one(planner: str, port: int, seconds: float, nav_config: str) -> dict:
     os.environ["ROS_MASTER_URI"] = "http://localhost:%d" % port
     logs = REPO / "out" / "bench_stack"
     logs.mkdir(parents=True, exist_ok=True)
     log = open(logs / ("%s.log" % planner.split("/")[-1]), "w")
     launch = subprocess.Popen(["roslaunch", "-p", str(port), "npfield_ros1", "sim_navigation.launch",
-                               "local_planner:=%s" % planner], stdout=log, stderr=subprocess.STDOUT,
+                               "local_planner:=%s" % planner] + (["nav_config:=%s" % nav_config] if nav_config else []),
+                              stdout=log, stderr=subprocess.STDOUT,
                               start_new_session=True)
     try:
         return _drive(planner, seconds)
@@ -76,7 +77,7 @@ def _drive(planner: str, seconds: float) -> dict:
     def on_stats(m):
         if m.state == "CONTROLLING":
             with lock:
-                rows.append((m.latency, m.solve_time, m.cycle_time, m.missed_cycles))
+                rows.append((m.latency, m.solve_time, m.cycle_time, m.missed_cycles, m.header.stamp.to_sec()))
                 if m.cycle_time > PERIOD:  # which cycles overran: the plugin's status says why
                     kind = m.planner_status.split(":")[0] + (":fallback" if m.fallback else "")
                     overran[kind] = overran.get(kind, 0) + 1
@@ -105,6 +106,8 @@ def _drive(planner: str, seconds: float) -> dict:
     with lock:
         a = np.array(rows, dtype=float)
     lat, solve, cycle = 1e3 * a[:, 0], 1e3 * a[:, 1], 1e3 * a[:, 2]
+    gaps = 1e3 * np.diff(a[:, 4])
+    gaps = gaps[gaps < 5 * 1e3 * PERIOD]  # between consecutive CONTROLLING cycles (not across goals)
     return {"planner": planner, "cycles": len(a), "goals": len(results),
             "succeeded": int(sum(s == 3 for s in results)),
             "latency_ms": {"median": round(float(np.median(lat)), 1), "p95": round(float(np.percentile(lat, 95)), 1),
@@ -113,7 +116,13 @@ def _drive(planner: str, seconds: float) -> dict:
             # the whole control cycle (inputs, navigator, plugin, publishing): latency minus this is the inputs' age
             "cycle_ms": {"median": round(float(np.median(cycle)), 1), "p95": round(float(np.percentile(cycle, 95)), 1)},
             "cycle_max_ms": round(float(cycle.max()), 1),
+            # the newest input's age when the cycle started (latency less the cycle)
+            "input_age_ms": {"median": round(float(np.median(lat - cycle)), 1),
+                             "p95": round(float(np.percentile(lat - cycle, 95)), 1)},
             "missed_cycles": int(a[-1, 3] - a[0, 3]),
+            # cmd_vel's period: the cycles start on odometry (odometry_sync_window), within half its interval of the tick
+            "cmd_period_ms": {"mean": round(float(gaps.mean()), 1), "p5": round(float(np.percentile(gaps, 5)), 1),
+                              "p95": round(float(np.percentile(gaps, 95)), 1)},
             # cycles whose own time passed the period, by plugin status (the rest of the missed
             # ones started late: the loop's thread waited for the CPU or the interpreter)
             "overran_by_status": dict(sorted(overran.items())), "collision": bool(collided[0]),
@@ -124,21 +133,23 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--planners", nargs="+", default=list(PLANNERS))
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--nav-config", default="", help="the navigation node's YAML (default: config/navigation.yaml)")
+    ap.add_argument("--tag", default="", help="results go to <planner><tag>.json")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--port", type=int, default=11411, help=argparse.SUPPRESS)
     args = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     if args.one:  # a child: one planner, its own master and rospy
-        r = _one(args.one, args.port, args.seconds)
-        (OUT / ("%s.json" % args.one.split("/")[-1])).write_text(json.dumps(r, indent=1) + "\n")
+        r = _one(args.one, args.port, args.seconds, args.nav_config)
+        (OUT / ("%s%s.json" % (args.one.split("/")[-1], args.tag))).write_text(json.dumps(r, indent=1) + "\n")
         return
     print("| local planner | cycles | goals reached | end-to-end latency median / p95 / max [ms] | plugin solve "
           "median / p95 [ms] | control cycle median / p95 [ms] | missed cycles | collision |")
     print("|---|---|---|---|---|---|---|---|")
     for i, p in enumerate(args.planners):
         subprocess.run([sys.executable, __file__, "--one", p, "--port", str(args.port + i), "--seconds",
-                        str(args.seconds)], check=True)
-        r = json.loads((OUT / ("%s.json" % p.split("/")[-1])).read_text())
+                        str(args.seconds), "--nav-config", args.nav_config, "--tag", args.tag], check=True)
+        r = json.loads((OUT / ("%s%s.json" % (p.split("/")[-1], args.tag))).read_text())
         print("| %s | %d | %d / %d | %.1f / %.1f / %.1f | %.1f / %.1f | %.1f / %.1f | %d | %s |" % (
             p.split("/")[-1], r["cycles"], r["succeeded"], r["goals"], r["latency_ms"]["median"],
             r["latency_ms"]["p95"], r["latency_ms"]["max"], r["solve_ms"]["median"], r["solve_ms"]["p95"],

@@ -15,3 +15,4 @@ recovery_still_speed: 0.15        # m/s: slower tracks stand, and the behaviours
 xy_goal_tolerance: 0.2            # Husky's values
 yaw_goal_tolerance: 0.1
 transform_tolerance: 0.5
+odometry_sync_window: 0.03        # s: cycles start on the odometry message nearest their tick (50 Hz EKF: 0.02 s apart); 0: plain tick

@@ -7,6 +7,7 @@
   <arg name="global_planner" default="npfield_ros1/ThetaStar"/>
   <arg name="tracker_respawn" default="false"/>  <!-- true: roslaunch restarts a dead tracker -->
   <arg name="sim_config" default="$(find npfield_ros1)/config/sim.yaml"/>  <!-- the simulated world -->
+  <arg name="nav_config" default="$(find npfield_ros1)/config/navigation.yaml"/>  <!-- the navigation node's parameters -->
   <arg name="tf_prefix" default=""/>  <!-- e.g. husky1/ next to ns:=husky1 for a fleet under one master -->
   <arg name="rviz" default="false"/>  <!-- true: RViz with rviz/npfield.rviz (rviz itself is not a dependency) -->
   <arg name="record" default="false"/>  <!-- true: a rosbag of the planner's inputs and outputs and the ground truth -->
@@ -27,6 +28,7 @@
     <arg name="base_local_planner" value="$(arg local_planner)"/>
     <arg name="base_global_planner" value="$(arg global_planner)"/>
     <arg name="tf_prefix" value="$(arg tf_prefix)"/>
+    <arg name="config" value="$(arg nav_config)"/>
   </include>
   <group ns="$(arg ns)" if="$(arg record)">
     <include file="$(find npfield_ros1)/launch/record.launch">

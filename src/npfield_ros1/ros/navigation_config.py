@@ -32,13 +32,15 @@ class NavigationNodeConfig:
     service_timeout: float = 1.0  # s to wait for the costmaps' clear_costmap services
     potential_step: int = 1  # horizon step (1..H) of ~potential: 1 is where the walkers are 0.5 s ahead
     potential_rate: float = 0.5  # Hz of ~potential while subscribed (a field is 625 model poses); 0: off
+    odometry_sync_window: float = 0.03  # s: longest odometry interval cycles start on (a 50 Hz EKF's is 0.02); 0: plain tick
 
     def __post_init__(self):
         if not (self.transform_tolerance > 0 and self.obstacles_timeout > 0 and 0 < self.local_costmap_offset < 0.5
                 and self.stop_cycles >= 1 and self.service_timeout > 0 and self.potential_step >= 1
-                and self.potential_rate >= 0):
+                and self.potential_rate >= 0 and 0 <= self.odometry_sync_window <= 0.1):
             raise ConfigError("~transform_tolerance, ~obstacles_timeout, ~service_timeout > 0, 0 < "
-                              "~local_costmap_offset < 0.5, ~stop_cycles >= 1, ~potential_step >= 1 and ~potential_rate >= 0 required")
+                              "~local_costmap_offset < 0.5, ~stop_cycles >= 1, ~potential_step >= 1, ~potential_rate >= 0 and 0 <= "
+                              "~odometry_sync_window <= 0.1 required")
         for name in ("base_global_planner", "base_local_planner", "global_frame", "robot_base_frame"):
             if not getattr(self, name):
                 raise ConfigError("~%s must not be empty" % name)
@@ -81,7 +83,8 @@ def read_config(params: dict, where: str = "move_base"):
         if isinstance(nav.get(k), int) and not isinstance(nav.get(k), bool):
             nav[k] = float(nav[k])  # roslaunch gives "10" as an int; move_base reads doubles
     node = {k: v for k, v in params.items() if k in node_keys}
-    for k in ("transform_tolerance", "obstacles_timeout", "local_costmap_offset", "service_timeout"):
+    for k in ("transform_tolerance", "obstacles_timeout", "local_costmap_offset", "service_timeout",
+              "odometry_sync_window"):
         if isinstance(node.get(k), int) and not isinstance(node.get(k), bool):
             node[k] = float(node[k])
     return from_dict(NavigationNodeConfig, node, where), from_dict(NavigatorConfig, nav, where)

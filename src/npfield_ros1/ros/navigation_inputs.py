@@ -90,13 +90,14 @@ class _Costmap:
 
 
 class NavigationInputs:
-    def __init__(self, cfg, rejections):
-        self.cfg, self.rejections = cfg, rejections
+    def __init__(self, cfg, rejections, clock):
+        self.cfg, self.rejections, self.clock = cfg, rejections, clock
         self.buffer = tf2_ros.Buffer(rospy.Duration(10.0))
         self.listener = tf2_ros.TransformListener(self.buffer)
         self.global_costmap = _Costmap(rospy.resolve_name("~global_costmap/costmap"), rejections)
         self.local_costmap = _Costmap(rospy.resolve_name("~local_costmap/costmap"), rejections)
         self.lock = threading.Lock()
+        self.odom_arrived = threading.Condition(self.lock)  # the control clock's phase follows odometry
         self.odom = None  # (stamp, v, w)
         self.obstacles = None  # (stamp, frame, [MovingObstacle])
         self.odom_topic = rospy.resolve_name(cfg.odom_topic)
@@ -107,6 +108,9 @@ class NavigationInputs:
                                               queue_size=1, tcp_nodelay=True)
 
     def on_odom(self, msg):
+        with self.odom_arrived:  # a NaN message still marks the odometry's phase
+            self.clock.on_arrival(rospy.get_time())
+            self.odom_arrived.notify_all()
         v, w = msg.twist.twist.linear.x, msg.twist.twist.angular.z
         if not (math.isfinite(v) and math.isfinite(w)):
             self.rejections("rejected %s: non-finite twist" % self.odom_topic)
@@ -127,6 +131,15 @@ class NavigationInputs:
             return
         with self.lock:
             self.obstacles = (msg.header.stamp.to_sec(), msg.header.frame_id, obs)
+
+    def wait_for_odometry(self):
+        """Wait, when the control clock asks for it, for the odometry message of this
+        cycle's window (the cycle starts on it)."""
+        with self.odom_arrived:
+            wait = self.clock.wait_needed(rospy.get_time())
+            if wait > 0.0:
+                seen = self.clock.arrival
+                self.odom_arrived.wait_for(lambda: self.clock.arrival != seen, wait)
 
     def _transform(self, target, source, what, snap, now):
         """(x, y, yaw) of ``source`` in ``target`` (newest), or None with the problem recorded."""

@@ -30,6 +30,7 @@ from std_srvs.srv import Empty, EmptyResponse
 
 from npfield_ros1.msg import NavigationStats
 from npfield_ros1.navigation import ABORTED, SUCCEEDED, NavigationError, Navigator, create_planners
+from npfield_ros1.navigation.control_clock import ControlClock
 from npfield_ros1.navigation.recovery import STOP
 from npfield_ros1.planners import plan_dt
 from npfield_ros1.resources import config_file
@@ -54,7 +55,8 @@ class NavigationNode:
         self.navigator = Navigator(nav_cfg, global_planner, local_planner, clear_costmaps=self.clear_costmaps,
                                    planner_pool=self.planner_pool)
         self.rejections = Rejections(self.name.split("/")[-1])
-        self.inputs = NavigationInputs(cfg, self.rejections)
+        self.clock = ControlClock(nav_cfg.controller_frequency, cfg.odometry_sync_window, rospy.get_time())
+        self.inputs = NavigationInputs(cfg, self.rejections, self.clock)
         self.goals = GoalReader(self.inputs.buffer, cfg.global_frame)
         short = cfg.base_local_planner.split("/")[-1]
         self.pub_cmd = rospy.Publisher("cmd_vel", Twist, queue_size=1)
@@ -80,7 +82,6 @@ class NavigationNode:
         self.generation = 0  # bumped by each goal and cancel: a cycle begun before one sends nothing
         self.stop_cycles = 0  # zero commands still to send after a goal ended
         self.last_plan = None
-        self.missed = 0
         self.status = ("idle", DiagnosticStatus.OK, "IDLE")
         self.sub_simple = rospy.Subscriber("move_base_simple/goal", PoseStamped, self.on_simple_goal, queue_size=1)
         self.srv_plan = rospy.Service("~make_plan", GetPlan, self.on_make_plan)
@@ -164,8 +165,9 @@ class NavigationNode:
 
     # -- the control loop -------------------------------------------------------------------
     def loop(self):
-        rate = rospy.Rate(self.navigator.cfg.controller_frequency)
+        clock = self.clock
         while not rospy.is_shutdown():
+            self.inputs.wait_for_odometry()
             try:
                 self.cycle()
             except Exception as exc:  # the node never dies on bad input: stop and say why
@@ -174,10 +176,8 @@ class NavigationNode:
                 rospy.logerr_throttle(2.0, "%s: control cycle failed: %s" % (self.name, exc))
                 self._send(STOP)
                 self.status = ("control cycle failed: %s" % exc, DiagnosticStatus.ERROR, "STOPPED")
-            if rate.remaining() < rospy.Duration(0):
-                self.missed += 1
             try:
-                rate.sleep()
+                rospy.sleep(clock.finished(rospy.get_time()))
             except rospy.ROSInterruptException:
                 break
 
@@ -280,7 +280,7 @@ class NavigationNode:
         m.encode_time = float(info.get("time_encode", 0.0) or 0.0)
         m.cycle_time = cycle_time
         m.iterations = int(info.get("iterations", 0) or 0)
-        m.missed_cycles = self.missed
+        m.missed_cycles = self.clock.missed
         m.fallback = info.get("ok", True) is False
         m.state, m.message = state, message
         m.planner_status = st.planner_status if st is not None else ""
@@ -292,7 +292,7 @@ class NavigationNode:
         stat.add("state", state)
         stat.add("local planner", self.cfg.base_local_planner)
         stat.add("global planner", self.cfg.base_global_planner)
-        stat.add("missed cycles", str(self.missed))
+        stat.add("missed cycles", str(self.clock.missed))
         stat.add("rejected inputs", str(self.rejections.count))
         return stat
 
