@@ -54,8 +54,11 @@ class ControlClock:
     def finished(self, now: float) -> float:
         """Seconds to sleep until the next window opens; a cycle that ended after the next
         one was due is counted missed and, over a whole period late, the schedule restarts
-        from now (as rospy.Rate does: no burst of cycles to catch up)."""
+        from now (as rospy.Rate does: no burst of cycles to catch up), as it does when the
+        clock went back."""
         self.tick += self.period
+        if self.tick - now > 2.0 * self.period:
+            self.tick = now  # the clock went back (a rosbag loop under /use_sim_time)
         if now > self.tick:
             self.missed += 1
             if now - self.tick > self.period:

@@ -178,6 +178,8 @@ class NavigationNode:
                 self.status = ("control cycle failed: %s" % exc, DiagnosticStatus.ERROR, "STOPPED")
             try:
                 rospy.sleep(clock.finished(rospy.get_time()))
+            except rospy.ROSTimeMovedBackwardsException:
+                continue  # a rosbag loop under /use_sim_time: the schedule starts over from now
             except rospy.ROSInterruptException:
                 break
 

@@ -77,6 +77,13 @@ def test_missed_cycles_counted_and_schedule_restarts():
     assert clock.missed == 2 and clock.tick == pytest.approx(0.45)
 
 
+def test_clock_going_back_restarts_the_schedule():
+    clock = ControlClock(10.0, 0.0, 100.0)
+    assert clock.finished(100.03) == pytest.approx(0.07)
+    assert clock.finished(5.0) == 0.0  # a rosbag loop: no 95 s sleep
+    assert clock.finished(5.03) == pytest.approx(0.07) and clock.missed == 0
+
+
 def test_bad_arguments():
     with pytest.raises(ValueError):
         ControlClock(0.0, 0.03, 0.0)
