@@ -41,8 +41,9 @@ common:
 #    with --steps 3000 (~60 min, one thread, niced beside benchmarks), then
 #    `stages: speed_unfrozen` from that (run from a copy of this file with these values under
 #    `speed`), planned 3000, resumed at 750 with --steps 1500 and
-#    stopped at 1250 for the session's end. This ships as models/dynamic_mlp_speed.pt (not
-#    the default: slightly worse at 0.3 m/s, its closed-loop table is of step 2).
+#    stopped at 1250 for the session's end; then `--stage speed_unfrozen --init` that file
+#    with --steps 2000 (~22 min, one thread, niced). This ships as models/dynamic_mlp_speed.pt
+#    (not the default: slightly worse at 0.3 m/s than the pre-speed weights).
 static_mlp:
   steps: 4000
 dynamic_mlp:
