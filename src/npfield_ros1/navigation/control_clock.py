@@ -14,14 +14,16 @@ cycle would start on one almost an interval old. Odometry that is missing, stopp
 slower than ``sync_window`` leaves the plain tick.
 """
 
+from npfield_ros1.navigation.errors import NavigationError
+
 LATE = 0.25  # of an odometry interval: how long past its window a cycle waits for the message
 
 
 class ControlClock:
     def __init__(self, frequency: float, sync_window: float, now: float):
         if not frequency > 0 or not sync_window >= 0:
-            raise ValueError("ControlClock: frequency > 0 and sync_window >= 0 required, got %r, %r"
-                             % (frequency, sync_window))
+            raise NavigationError("ControlClock: frequency > 0 and sync_window >= 0 required, got %r, %r"
+                                  % (frequency, sync_window))
         self.period = 1.0 / frequency
         self.sync_window = sync_window
         self.tick = now  # when the current cycle is due
