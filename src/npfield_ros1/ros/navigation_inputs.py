@@ -108,17 +108,15 @@ class NavigationInputs:
                                               queue_size=1, tcp_nodelay=True)
 
     def on_odom(self, msg):
-        with self.odom_arrived:  # a NaN message still marks the odometry's phase
+        v, w = msg.twist.twist.linear.x, msg.twist.twist.angular.z
+        finite = math.isfinite(v) and math.isfinite(w)
+        if not finite:
+            self.rejections("rejected %s: non-finite twist" % self.odom_topic)
+        with self.odom_arrived:
+            # a NaN odometry stops the robot until a finite one arrives, and still marks the phase
+            self.odom = (msg.header.stamp.to_sec(), float(v), float(w)) if finite else None
             self.clock.on_arrival(rospy.get_time())
             self.odom_arrived.notify_all()
-        v, w = msg.twist.twist.linear.x, msg.twist.twist.angular.z
-        if not (math.isfinite(v) and math.isfinite(w)):
-            self.rejections("rejected %s: non-finite twist" % self.odom_topic)
-            with self.lock:
-                self.odom = None  # a NaN odometry stops the robot until a finite one arrives
-            return
-        with self.lock:
-            self.odom = (msg.header.stamp.to_sec(), float(v), float(w))
 
     def on_obstacles(self, msg):
         topic = self.obstacles_topic
