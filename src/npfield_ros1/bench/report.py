@@ -18,12 +18,15 @@ def _f(v, fmt="%.3f"):
 def failure_table(runs_by_planner: dict) -> str:
     """Per planner: how its runs failed (contacts by what and the robot's speed; walker
     contacts with a walker the planner was never told of, and from behind the robot, beyond
-    the front laser's 270 degrees; time-outs stuck or moving, and how many of those stopped
+    the front laser's 270 degrees; walker contacts that a manoeuvre from the walker's first
+    sighting could have escaped knowing its true motion, and those none could
+    (:mod:`.avoidability`); time-outs stuck or moving, and how many of those stopped
     within 0.3 m of the goal but outside the goal tolerance) and how narrow scenes fared."""
     lines = ["| planner | wall contact moving / stopped | walker contact moving / stopped "
-             "| walker contacts untracked / from behind | time-out stuck / moving | time-outs within 0.3 m of the goal "
+             "| walker contacts untracked / from behind | walker contacts avoidable / unavoidable "
+             "| time-out stuck / moving | time-outs within 0.3 m of the goal "
              "| success on narrow / wide scenes | fallback share of cycles |",
-             "|" + "---|" * 8]
+             "|" + "---|" * 9]
     for name, runs in runs_by_planner.items():
         if not runs:
             continue
@@ -36,10 +39,12 @@ def failure_table(runs_by_planner: dict) -> str:
         ok = lambda r: r["outcome"] == "goal" and not r["collided"]  # noqa: E731
         narrow = [r for r in runs if r.get("narrow")]
         wide = [r for r in runs if not r.get("narrow")]
-        lines.append("| %s | %d / %d | %d / %d | %d / %d | %d / %d | %d | %d/%d / %d/%d | %.0f %% |" % (
+        lines.append("| %s | %d / %d | %d / %d | %d / %d | %d / %d | %d / %d | %d | %d/%d / %d/%d | %.0f %% |" % (
             name.split("/")[-1], n(lambda r: wall(r) and moving(r)), n(lambda r: wall(r) and not moving(r)),
             n(lambda r: walker(r) and moving(r)), n(lambda r: walker(r) and not moving(r)),
             n(lambda r: walker(r) and r.get("collision_tracked") is False), n(lambda r: walker(r) and behind(r)),
+            n(lambda r: walker(r) and r.get("collision_avoidable") is True),
+            n(lambda r: walker(r) and r.get("collision_avoidable") is False),
             n(lambda r: r["outcome"] == "timeout" and "stuck" in r["message"]),
             n(lambda r: r["outcome"] == "timeout" and "stuck" not in r["message"]),
             n(lambda r: r["outcome"] == "timeout" and (r.get("goal_distance") or 99.0) < 0.3),

@@ -163,12 +163,24 @@ def run_one(scene: Scene, planner_name: str, cfg: BenchConfig, threads: int = 1)
         r = simulate(planner, grid, scene.start, scene.goal, walkers, cfg.footprint, plan.path, ecfg, perception)
     m = run_metrics(r.trajectory)
     st = r.statuses
+    avoidable = None  # a walker contact: could any manoeuvre have escaped from its first sighting (bench.avoidability)
+    if r.collision_with == "walker":
+        from npfield_ros1.bench.avoidability import contact_avoidable
+
+        if math.isfinite(r.collision_first_told):
+            avoidable = contact_avoidable(grid, cfg.footprint, r.trajectory, walkers, r.collision_first_told,
+                                          r.collision_time)
+        elif r.collision_tracked:
+            avoidable = True  # known, and never seen walking: the robot drove into a standing person
     fallbacks = sum(("unsafe" in s or "failed" in s) for s in st)
     return {
         "scene": scene.id, "set": scene.set, "planner": planner_name, "seed": seed, "narrow": scene.narrow,
         "walkers": len(scene.walkers), "outcome": r.outcome, "collided": r.collided, "collision_with": r.collision_with,
         "collision_speed": None if not math.isfinite(r.collision_speed) else round(r.collision_speed, 3),
         "collision_tracked": r.collision_tracked,
+        "collision_warning": None if not math.isfinite(r.collision_first_told) else round(
+            r.collision_time - r.collision_first_told, 2),  # s from the first sighting to the contact
+        "collision_avoidable": avoidable,
         "collision_bearing": None if not math.isfinite(r.collision_bearing) else round(r.collision_bearing, 1),
         "message": r.message, "time": round(r.time, 2), "path_length": round(m["path_length"], 3),
         "smoothness": round(m["smoothness"], 4), "aol": round(m["aol"], 4),
@@ -285,7 +297,7 @@ def load_runs(out_dir, scene_ids: Sequence[str], planners: Sequence[str]) -> Dic
 
 
 CSV_FIELDS = ["scene", "set", "planner", "seed", "narrow", "walkers", "outcome", "collided", "collision_with",
-              "collision_speed", "collision_tracked", "collision_bearing", "goal_distance", "time", "path_length",
+              "collision_speed", "collision_tracked", "collision_bearing", "collision_warning", "collision_avoidable", "goal_distance", "time", "path_length",
               "smoothness", "aol", "safety_distance", "clearance_static", "clearance_walkers", "calls", "fallback_share",
               "planning_ms_median", "planning_ms_p95", "message"]
 

@@ -30,6 +30,9 @@ from npfield_ros1.potential import StaticContact
 from npfield_ros1.sim.perception import TruthPerception
 
 
+WALKING = 0.2  # m/s: a walker faster than this walks (the tracker's standing tracks are slower)
+
+
 def command_delay(latency: str, what: str = "latency") -> Optional[float]:
     """The fixed delay [s] of every command under ``latency`` (0 for ignore), or None
     for measured (each command's own compute time)."""
@@ -90,6 +93,10 @@ class EpisodeResult:
     # spot behind), and the walker centre's bearing in the robot frame (0 ahead, +-180 behind).
     collision_tracked: Optional[bool] = None
     collision_bearing: float = math.nan  # deg
+    # s: when the planner was first told of the walker in contact while it walked (nan:
+    # never); the benchmark's avoidability test starts there
+    collision_first_told: float = math.nan
+    collision_time: float = math.nan  # s of the first contact
 
     @property
     def safety_distance(self) -> float:
@@ -152,7 +159,8 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
     n_ticks = int(round(cfg.max_time / dt_p))
     hist = []  # (t, x, y) per call, for the stuck test
     told_at = [-math.inf] * len(walkers)  # per walker: the last call whose obstacles held it
-    tracked, bearing = None, math.nan
+    first_told = [math.nan] * len(walkers)  # per walker: the first such call while it walked
+    tracked, bearing, contact_first_told, t_contact = None, math.nan, math.nan, math.nan
 
     def ticks(seconds):  # physics steps until a command computed for that long acts (the first one after it)
         return int(math.ceil(seconds / dt_p - 1e-9))
@@ -170,9 +178,10 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
         if d_static <= 0.0 or d_obs <= 0.0:
             if not what:
                 what = "walker" if d_obs <= 0.0 else ("map_edge" if _outside(grid, fp) else "wall")
-                speed_at = v
+                speed_at, t_contact = v, t
                 if what == "walker":
-                    tracked, bearing = _contact_walker(walkers, told_at, t, (x, y, th), fp, cfg.track_memory)
+                    i_w, tracked, bearing = _contact_walker(walkers, told_at, t, (x, y, th), fp, cfg.track_memory)
+                    contact_first_told = first_told[i_w]
             if cfg.stop_on_collision:
                 outcome = "collision"
                 break
@@ -184,7 +193,7 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
         if k == next_call:
             state = RobotState(x, y, th, v, w)
             seen = perception.observe(t, (x, y, th))
-            _note_told(walkers, seen, t, told_at, cfg.track_match)
+            _note_told(walkers, seen, t, told_at, first_told, cfg.track_match)
             # The delay this command will have, as the planner can know it: the fixed one,
             # else the last cycle's compute time (the physics step it acts at included).
             expect = ticks(fixed_delay if fixed_delay is not None else (lat[-1] if lat else 0.0)) * dt_p
@@ -230,10 +239,11 @@ def simulate(local_planner, grid: GridMap, start, goal, walkers, footprint, glob
         if collided:
             message += " after a contact with the %s" % what
     return EpisodeResult(outcome == "goal" and not collided, collided, t_end, min_obs, min_static, dist,
-                         np.array(traj), lat, message, outcome, what, speed_at, statuses, tracked, bearing)
+                         np.array(traj), lat, message, outcome, what, speed_at, statuses, tracked, bearing,
+                         contact_first_told, t_contact)
 
 
-def _note_told(walkers, seen, t, told_at, match) -> None:
+def _note_told(walkers, seen, t, told_at, first_told, match) -> None:
     """Mark the walkers that the obstacles given to the planner at time ``t`` hold."""
     if not len(seen):
         return
@@ -242,15 +252,20 @@ def _note_told(walkers, seen, t, told_at, match) -> None:
         o = wk.obstacle(t)
         if np.min(np.hypot(given[:, 0] - o.x, given[:, 1] - o.y)) <= match:
             told_at[i] = t
+            # The first call that held it while it walked: a standing person's setting off
+            # is no prediction's to know, so the avoidability test starts there.
+            if math.isnan(first_told[i]) and math.hypot(o.vx, o.vy) > WALKING:
+                first_told[i] = t
 
 
 def _contact_walker(walkers, told_at, t, pose, fp, memory):
-    """(whether the planner knew of the walker in contact, its bearing [deg] from the robot)."""
+    """(index of the walker in contact, whether the planner knew of it, its bearing [deg]
+    from the robot)."""
     d = [float(ObstacleSet([wk.obstacle(t)]).footprint_distances(fp[None], [0.0])[0]) for wk in walkers]
     i = int(np.argmin(d))
     o = walkers[i].obstacle(t)
     bearing = math.degrees(wrap_angle(math.atan2(o.y - pose[1], o.x - pose[0]) - pose[2]))
-    return t - told_at[i] <= memory, bearing
+    return i, t - told_at[i] <= memory, bearing
 
 
 def run_episode(local_planner, grid: GridMap, start, goal, obstacles: List[MovingObstacle], footprint,
