@@ -63,9 +63,12 @@ class MPCConfig:
     stuck_time: float = 1.5  # s: shorter than the navigator's 10 s oscillation timer, longer than a turn's start
     back_off_distance: float = 0.3  # m: a 1.0 m body turns clear of a corner it was 0.2 m from
     back_off_speed: float = 0.15  # m/s backwards (within the escape limits)
-    evade_reverse_speed: float = 0.5  # m/s an evasion may back away at (0: never reverse)
-    # An evasion is an emergency: it may use the base's limits (Husky's controller: 1.0 m/s,
-    # 3 m/s^2, 2 rad/s), not the comfort limits above; these keep a margin below them.
+    # An evasion is an emergency: it may use the base's limits (Husky's controller: 1.0 m/s
+    # either way, 3 m/s^2, 2 rad/s), not the comfort limits above; acceleration and turn rate
+    # keep a margin below them.
+    # m/s an evasion may back away at (0: never reverse): the base's 1.0, as forwards; at 0.5
+    # a robot backing from a 1.1-1.4 m/s walker coming at it down a passage was caught
+    evade_reverse_speed: float = 1.0
     evade_speed: float = 1.0  # m/s forward
     evade_accel: float = 2.0  # m/s^2
     evade_yaw_rate: float = 1.5  # rad/s

@@ -2,6 +2,7 @@
 sub-stepped, standing still judged by the same walker prediction as moving."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -155,24 +156,26 @@ def test_an_unavoidable_walker_is_met_as_late_as_possible(mpc):
     assert chosen.first_obstacle > braking.first_obstacle or chosen.min_obstacle_distance > braking.min_obstacle_distance
 
 
-def test_a_walker_head_on_in_a_dead_end_corridor_is_backed_away_from_short_of_the_end(mpc):
+@pytest.mark.parametrize("reverse, short", [(0.5, True), (1.0, False)])
+def test_a_walker_head_on_in_a_dead_end_corridor_is_backed_away_from_short_of_the_end(mpc, reverse, short):
     # A 1.6 m corridor along x, closed 2.1 m behind the robot's rear; a 0.3 m/s walker
-    # comes head-on. Backing the whole horizon (0.5 m/s, 2.4 m) would meet the end wall
-    # after 4 s, and every turn or pull-over meets the side walls: the escape is a retreat
-    # that stops before the end wall, not standing still to be walked into.
+    # comes head-on. Every turn or pull-over meets the side walls: the escape is a retreat
+    # that stops before the end wall, not standing still to be walked into. Backing at
+    # 0.5 m/s for the whole horizon (2.4 m) would meet the end wall after 4 s, so it is the
+    # escape stopped short of it; at the base's 1.0 m/s the 1.5 s back-up already stops there.
     data = np.full((60, 120), 100, np.int8)
     data[22:38, 40:120] = 0  # free: y 2.2-3.8, x from 4.0 on
     grid = GridMap(data, 0.1)
     x0 = np.array([6.6, 3.0, 0.0, 0.0])  # facing +x, the open end
     walker = ObstacleSet([MovingObstacle(8.9, 3.05, math.pi, -0.3, 0.0)])  # 1.45 m ahead of the nose
-    mpc.reset()
-    mpc.safety.prepare(grid, x0[:2])
-    braking = mpc.safety.check(mpc.exec.rollout(x0, mpc.exec.braking(x0), n_plan=0), walker)
+    m = NPFieldMPC(replace(mpc.cfg, evade_reverse_speed=reverse), mpc.pot, FOLDED)
+    m.safety.prepare(grid, x0[:2])
+    braking = m.safety.check(m.exec.rollout(x0, m.exec.braking(x0), n_plan=0), walker)
     assert braking.wall_clear and not braking.safe  # standing still is walked into
     U = np.zeros((10, 2))
-    X = mpc.exec.rollout(x0, U)
-    fb = mpc._fallback(x0, U, X, mpc.safety.check(X, walker), "unsafe_plan", 0.0, 0.0, walker)
-    assert fb.status.startswith("unsafe_plan:evade_back") and fb.status.endswith("_short"), fb.status
+    X = m.exec.rollout(x0, U)
+    fb = m._fallback(x0, U, X, m.safety.check(X, walker), "unsafe_plan", 0.0, 0.0, walker)
+    assert fb.status.startswith("unsafe_plan:evade_back") and fb.status.endswith("_short") == short, fb.status
     assert fb.verdict.wall_clear and fb.X[-1, 0] < x0[0] - 1.0  # backed more than a metre, clear of the end wall
     assert fb.verdict.first_obstacle > braking.first_obstacle
 
@@ -209,7 +212,7 @@ def test_the_desired_speed_drops_next_to_a_person_and_recovers_away_from_them(mp
 def test_an_escape_uses_the_base_limits_where_the_comfort_limits_are_too_slow(mpc):
     """A 1 m/s walker 1.8 s from a stopped robot: within the planner's comfort limits
     (0.5 m/s², 0.5 m/s) every escape is still reached; within the base's (2 m/s², 1 m/s,
-    backing at 0.5 m/s) one keeps clear, and the command it sends is beyond the comfort
+    backing at 1 m/s) one keeps clear, and the command it sends is beyond the comfort
     limits."""
     grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
     x0 = np.array([3.0, 3.0, 0.0, 0.0])
