@@ -171,7 +171,8 @@ def run_one(scene: Scene, planner_name: str, cfg: BenchConfig, threads: int = 1)
             avoidable = contact_avoidable(grid, cfg.footprint, r.trajectory, walkers, r.collision_first_told,
                                           r.collision_time)
         elif r.collision_tracked:
-            avoidable = True  # known, and never seen walking: the robot drove into a standing person
+            # Told of it only while it stood: standing still, or keeping away, was the escape.
+            avoidable = True
     fallbacks = sum(("unsafe" in s or "failed" in s) for s in st)
     return {
         "scene": scene.id, "set": scene.set, "planner": planner_name, "seed": seed, "narrow": scene.narrow,
@@ -297,8 +298,9 @@ def load_runs(out_dir, scene_ids: Sequence[str], planners: Sequence[str]) -> Dic
 
 
 CSV_FIELDS = ["scene", "set", "planner", "seed", "narrow", "walkers", "outcome", "collided", "collision_with",
-              "collision_speed", "collision_tracked", "collision_bearing", "collision_warning", "collision_avoidable", "goal_distance", "time", "path_length",
-              "smoothness", "aol", "safety_distance", "clearance_static", "clearance_walkers", "calls", "fallback_share",
+              "collision_speed", "collision_tracked", "collision_bearing", "collision_warning", "collision_avoidable",
+              "goal_distance", "time", "path_length", "smoothness", "aol", "safety_distance", "clearance_static",
+              "clearance_walkers", "calls", "fallback_share",
               "planning_ms_median", "planning_ms_p95", "message"]
 
 
