@@ -84,6 +84,10 @@ def summarise(runs: List[dict]) -> Dict[str, float]:
         "collisions_wall": walls,
         "collisions_walker": walker,
         "collisions_moving": moving,  # the robot faster than 0.05 m/s at the contact
+        # walker contacts a manoeuvre could have escaped knowing the walkers' motion, and
+        # those none could (bench.avoidability; runs without the test count in neither)
+        "collisions_walker_avoidable": sum(r.get("collision_avoidable") is True for r in runs),
+        "collisions_walker_unavoidable": sum(r.get("collision_avoidable") is False for r in runs),
         "time_to_goal": _mean([r["time"] for r in ok]),
         "planning_ms_median": float(np.median(lat)) if len(lat) else math.nan,
         "planning_ms_p95": float(np.percentile(lat, 95)) if len(lat) else math.nan,

@@ -52,11 +52,13 @@ def test_summary_counts_collisions_by_kind_and_speed():
     base = {"latencies_ms": [10.0, 20.0], "time": 10.0, "path_length": 4.0, "smoothness": 1.0, "aol": 0.1,
             "safety_distance": 0.3}
     runs = [dict(base, outcome="goal", collided=False, collision_with="", collision_speed=None),
-            dict(base, outcome="collision", collided=True, collision_with="walker", collision_speed=0.0, safety_distance=0.0),
+            dict(base, outcome="collision", collided=True, collision_with="walker", collision_speed=0.0, safety_distance=0.0,
+                 collision_avoidable=False),
             dict(base, outcome="collision", collided=True, collision_with="wall", collision_speed=0.4, safety_distance=0.0),
             dict(base, outcome="timeout", collided=False, collision_with="", collision_speed=None)]
     s = summarise(runs)
     assert s["success_rate"] == 0.25 and s["collision_rate"] == 0.5 and s["timeout_rate"] == 0.25
     assert (s["collisions_wall"], s["collisions_walker"], s["collisions_moving"]) == (1, 1, 1)
+    assert (s["collisions_walker_avoidable"], s["collisions_walker_unavoidable"]) == (0, 1)
     assert s["time_to_goal"] == 10.0 and s["path_length"] == 4.0  # over the successful run only
     assert s["safety_distance_min"] == 0.0 and s["planning_ms_median"] == 15.0
