@@ -65,7 +65,7 @@ def rollout(state, duration: float, cfg: AvoidabilityConfig, base: HuskyShimConf
     u1, h1, u2, h2 = manoeuvres(cfg)
     m = len(h1)
     steps = max(1, int(math.ceil(duration / cfg.check_dt)))
-    sub = 4  # integration sub-steps per check (the base's 50 Hz at check_dt 0.08)
+    sub = 4  # integration sub-steps per check: 10 ms at check_dt 0.04, finer than the base's 50 Hz
     dt = cfg.check_dt / sub
     x = np.full(m, float(state[0]))
     y = np.full(m, float(state[1]))

@@ -167,10 +167,9 @@ def run_one(scene: Scene, planner_name: str, cfg: BenchConfig, threads: int = 1)
     if r.collision_with == "walker":
         from npfield_ros1.bench.avoidability import contact_avoidable
 
-        if math.isfinite(r.collision_first_told):
-            avoidable = contact_avoidable(grid, cfg.footprint, r.trajectory, walkers, r.collision_first_told,
-                                          r.collision_time)
-        elif r.collision_tracked:
+        avoidable = contact_avoidable(grid, cfg.footprint, r.trajectory, walkers, r.collision_first_told,
+                                      r.collision_time)
+        if avoidable is None and r.collision_tracked:
             # Told of it only while it stood: standing still, or keeping away, was the escape.
             avoidable = True
     fallbacks = sum(("unsafe" in s or "failed" in s) for s in st)
