@@ -21,3 +21,4 @@ tracker:
   confirm_hits: 3
   max_coast: 1.5
   max_coast_unseen: 4.0
+  coast_window: 1.0

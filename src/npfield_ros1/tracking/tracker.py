@@ -21,6 +21,7 @@ Pipeline per scan (all positions in the map frame [m], times [s]):
 """
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import List, Optional
 
@@ -63,6 +64,10 @@ class TrackerConfig:
     # kept: a walker passing behind a front laser is out of view for a few seconds
     max_coast_unseen: float = 4.0
     gate_growth: float = 0.5  # m/s: a coasting track's gate widens by this per second unseen
+    # s of updates whose displacement is a coasting track's velocity (0: the filter's): the
+    # last scans before a walker leaves the view are often cut by the view's edge or a
+    # shadow, and the filter's velocity follows their sliding centroids
+    coast_window: float = 1.0
     min_heading_speed: float = 0.15  # m/s; slower tracks keep their last heading
 
     def __post_init__(self):
@@ -72,6 +77,8 @@ class TrackerConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError("tracker.%s must be positive, got %r" % (name, v))
+        if not (math.isfinite(self.coast_window) and self.coast_window >= 0):
+            raise ConfigError("tracker.coast_window must be >= 0, got %r" % self.coast_window)
         if not 0.0 < self.model_switch < 0.5:
             raise ConfigError("tracker.model_switch must lie in (0, 0.5), got %r" % self.model_switch)
         if self.min_points < 1 or self.confirm_hits < 1 or not 0 <= self.occupied_threshold <= 100:
@@ -136,6 +143,12 @@ class Track:
     def speed(self) -> float:
         return math.hypot(self.vx, self.vy)
 
+    @property
+    def velocity_std(self) -> float:
+        """m/s, the velocity estimate's std per axis (the mean of the two variances): small
+        for a walker followed scan by scan, growing while it coasts unseen."""
+        return math.sqrt(max(0.0, 0.5 * float(self.covariance[2, 2] + self.covariance[3, 3])))
+
 
 def visible_offset(length: float, width: float, heading: float, view: np.ndarray) -> np.ndarray:
     """(2,) expected centroid of the laser points on a box, relative to its centre, in the
@@ -180,6 +193,10 @@ class _Filter:
         self.hits = 1
         self.heading = heading
         self.heading_known = False
+        # (t, x, y) of the filtered position after each update, for the coasting velocity;
+        # bounded: 10 Hz over coast_window is a few dozen
+        self.history = deque([(t, float(xy[0]), float(xy[1]))], maxlen=64)
+        self.missed = False  # a scan since its last update did not update it (it coasts)
 
     def predict(self, t: float, cfg: TrackerConfig):
         dt = t - self.t
@@ -195,19 +212,38 @@ class _Filter:
 
     def update(self, xy, t: float, cfg: TrackerConfig, R=None):
         z = np.asarray(xy, dtype=float)
+        if self.missed:
+            # Found again after coasting: the models go on from where the track was shown
+            # to be (its coasting state), not from their own drifted predictions.
+            s = self.state(cfg)
+            for kf in self.kf.filters:
+                kf.x = s.copy()
+            self.missed = False
         default = np.eye(2) * cfg.measurement_noise ** 2
         for kf in self.kf.filters:  # the IMM's update takes no R of its own
             kf.R = default if R is None else R
         self.kf.update(z)
         self.hits += 1
         self.last_update = t
+        self.history.append((t, float(self.kf.x[0]), float(self.kf.x[1])))
         vx, vy = self.kf.x[2], self.kf.x[3]
         if math.hypot(vx, vy) >= cfg.min_heading_speed:
             self.heading, self.heading_known = math.atan2(vy, vx), True
 
-    @property
-    def xy(self):
-        return self.kf.x[:2]
+    def state(self, cfg: TrackerConfig) -> np.ndarray:
+        """(4,) x, y, vx, vy now: the filter's while it is updated; while it coasts, the
+        position it had at its last update moved on at its displacement over the
+        ``coast_window`` before (the filter's velocity when that window spans < 0.3 s)."""
+        if not self.missed or cfg.coast_window <= 0:
+            return self.kf.x.copy()
+        t1, x1, y1 = self.history[-1]
+        # (a microsecond of slack: the window's first update lies exactly coast_window back)
+        t0, x0, y0 = next((h for h in self.history if h[0] >= t1 - cfg.coast_window - 1e-6), self.history[-1])
+        if t1 - t0 < 0.3:
+            return self.kf.x.copy()
+        vx, vy = (x1 - x0) / (t1 - t0), (y1 - y0) / (t1 - t0)
+        dt = self.t - t1
+        return np.array([x1 + vx * dt, y1 + vy * dt, vx, vy])
 
 
 class ObstacleTracker:
@@ -350,7 +386,7 @@ class ObstacleTracker:
         self.t = t
         for trk in self.tracks:
             trk.predict(t, cfg)
-        preds = [trk.xy.copy() for trk in self.tracks]
+        preds = [trk.state(cfg)[:2] for trk in self.tracks]
         clusters = self._split_merged(self.clusters(self.dynamic_points(points)), preds)
         rough = [self._centre(c, sensor_xy, None) for c in clusters]
         matched_tracks, matched_clusters = set(), set()
@@ -369,12 +405,14 @@ class ObstacleTracker:
         # Confirmed tracks coast through occlusions; a tentative one that misses was noise.
         radius = 0.5 * min(cfg.length, cfg.width)
         keep = []
-        for trk in self.tracks:
+        for i, trk in enumerate(self.tracks):
+            if i not in matched_tracks:
+                trk.missed = True
             unseen = t - trk.last_update
             if trk.last_update != t and trk.hits < cfg.confirm_hits:
                 continue
             if unseen > cfg.max_coast and (unseen > cfg.max_coast_unseen or view is None
-                                           or view.sees(sensor_xy, trk.xy, radius)):
+                                           or view.sees(sensor_xy, trk.state(cfg)[:2], radius)):
                 continue
             keep.append(trk)
         self.tracks = keep
@@ -390,7 +428,8 @@ class ObstacleTracker:
         for trk in self.tracks:
             if trk.hits < self.cfg.confirm_hits:
                 continue
-            x, y, vx, vy = (float(v) for v in trk.kf.x)
-            out.append(Track(trk.id, x, y, vx, vy, trk.heading, self.cfg.length, self.cfg.width, trk.kf.P.copy(),
+            x, y, vx, vy = (float(v) for v in trk.state(self.cfg))
+            heading = math.atan2(vy, vx) if math.hypot(vx, vy) >= self.cfg.min_heading_speed else trk.heading
+            out.append(Track(trk.id, x, y, vx, vy, heading, self.cfg.length, self.cfg.width, trk.kf.P.copy(),
                              trk.hits, trk.t - trk.born, True, trk.t - trk.last_update))
         return out

@@ -106,12 +106,15 @@ def test_a_track_the_scan_cannot_see_coasts_longer():
         for k in range(4):
             trk.update(pts, (0.0, 0.0), 0.1 * k, view)
         assert len(trk.confirmed()) == 1
+        followed = trk.confirmed()[0].velocity_std
         # No returns from now on, the laser facing the track (a miss) or turned away from it.
         turned = ScanView.from_scan(sensor_yaw, -0.75 * math.pi, view.increment, view.ranges, 10.0)
         trk.update(np.zeros((0, 2)), (0.0, 0.0), 1.0, turned)
         assert (len(trk.confirmed()) == 1) == kept_at_1s
         if kept_at_1s:  # published with the time since its last measurement
             assert trk.confirmed()[0].unseen == pytest.approx(0.7)
+            # ... and a velocity the less certain the longer it coasts (the planner's box widens)
+            assert trk.confirmed()[0].velocity_std > 2 * followed > 0
         trk.update(np.zeros((0, 2)), (0.0, 0.0), 2.5, turned)
         assert trk.confirmed() == []  # max_coast_unseen bounds it
     # Unseen, then in view again without a return: dropped at once.
@@ -193,3 +196,44 @@ def test_a_walker_setting_off_from_standing_is_followed_within_a_few_scans():
     # One model (the manoeuvring one no faster than the steady one) lags behind.
     single = _speeds(_run(walker, seconds=6.0, tracker=TrackerConfig(maneuver_accel_noise=1.0)))
     assert single[4.4] < speed[4.4] - 0.1, (single[4.4], speed[4.4])
+
+
+def _box_points(cx, cy):
+    """Laser returns on the near (left) face of a walker's box seen from the origin's side."""
+    return np.column_stack([np.full(6, cx - 0.35), np.linspace(cy - 0.2, cy + 0.2, 6)])
+
+
+@pytest.mark.parametrize("window", [1.0, 0.0])
+def test_a_coasting_track_moves_on_at_its_displacement_over_the_window(window):
+    # A walker at 1 m/s along y, 3 m ahead, whose last scans before it leaves the view show
+    # the visible part lagging (0.3 m/s), then no returns with the laser turned away: the
+    # track coasts from its last position at its displacement over the last second of
+    # updates (the filter's own velocity with coast_window 0).
+    cfg = TrackerConfig(coast_window=window)
+    trk = ObstacleTracker(cfg)
+    view = _front_laser(np.inf)
+    t = 0.0
+    for k in range(30):
+        t = 0.1 * k
+        trk.update(_box_points(3.0, 0.1 * k if k < 27 else 2.6 + 0.03 * (k - 26)), (0.0, 0.0), t, view)
+    (followed,) = trk.confirmed()
+    (f,) = trk.tracks
+    away = ScanView.from_scan(math.pi, -0.75 * math.pi, view.increment, view.ranges, 10.0)
+    (coasting,) = trk.update(np.zeros((0, 2)), (0.0, 0.0), t + 1.0, away)
+    assert coasting.id == followed.id and coasting.unseen == pytest.approx(1.0)
+    if window:
+        (t1, x1, y1), (t0, x0, y0) = f.history[-1], next(h for h in f.history if h[0] >= t - 1.0 - 1e-9)
+        assert t1 - t0 == pytest.approx(1.0)
+        assert (coasting.vx, coasting.vy) == (pytest.approx((x1 - x0) / (t1 - t0)), pytest.approx((y1 - y0) / (t1 - t0)))
+        assert 0.7 < coasting.vy < 1.0  # 0.7 s at 1 m/s, 0.3 s at 0.3 m/s (as filtered)
+        assert (coasting.x, coasting.y) == (pytest.approx(x1 + coasting.vx), pytest.approx(y1 + coasting.vy))
+        assert coasting.heading == pytest.approx(math.atan2(coasting.vy, coasting.vx))
+    else:
+        assert (coasting.vx, coasting.vy) == (pytest.approx(f.kf.x[2]), pytest.approx(f.kf.x[3]))
+    # Found again where it coasted to: the same track, followed on.
+    again = trk.update(_box_points(coasting.x, coasting.y + 0.1), (0.0, 0.0), t + 1.1, view)
+    assert [tr.id for tr in again] == [followed.id] and again[0].unseen == 0.0
+    # The history behind the window stays bounded however long a track lives.
+    for k in range(300):
+        trk.update(_box_points(3.0, again[0].y + 0.1 * k), (0.0, 0.0), t + 1.2 + 0.1 * k, view)
+    assert max(len(f.history) for f in trk.tracks) <= 64
