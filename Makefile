@@ -95,6 +95,7 @@ bench: setup
 	$(RUN) python benchmarks/bench_closed_loop.py
 	$(RUN) python benchmarks/bench_costmap.py
 	$(RUN) python benchmarks/bench_octomap.py
+	$(RUN) python benchmarks/bench_tracker.py
 
 # The scenario benchmark's report sets (benchmarks/scenarios, seed 0) with every planner,
 # tracker perception and compute time counted: about 1 h per 100 scenes on 2 cores.

@@ -17,7 +17,8 @@ Pipeline per scan (all positions in the map frame [m], times [s]):
    tracks without an update for ``max_coast`` seconds are deleted, unless the scan could
    not have seen them (behind the laser's field of view, beyond its range or in another
    object's shadow, given as a :class:`ScanView`): a walker that passes behind the robot
-   still exists, so those coast up to ``max_coast_unseen``.
+   still exists, so those coast up to ``max_coast_unseen``. A coasting track moves on at
+   its displacement over its last ``coast_window`` of updates.
 """
 
 import math
@@ -194,7 +195,7 @@ class _Filter:
         self.heading = heading
         self.heading_known = False
         # (t, x, y) of the filtered position after each update, for the coasting velocity;
-        # bounded: 10 Hz over coast_window is a few dozen
+        # bounded: a second of a 40 Hz laser fits
         self.history = deque([(t, float(xy[0]), float(xy[1]))], maxlen=64)
         self.missed = False  # a scan since its last update did not update it (it coasts)
 
