@@ -52,23 +52,21 @@ def _drive(path, speed, t):
     from npfield_ros1.geometry.path import path_length
 
     s = min(speed * t, path_length(path))
+    # The heading of the chord over +-0.1 m, not point_at's segment heading: at a path
+    # vertex it turns over 0.2 m of travel, as a driven base does, instead of jumping.
     a, b = point_at(path, [max(s - 0.1, 0.0), s + 0.1])[:, :2]
     x, y = point_at(path, [s])[0, :2]
     return float(x), float(y), math.atan2(b[1] - a[1], b[0] - a[0])
 
 
 def scene_errors(scene, speed, out):
+    from npfield_ros1.bench.runner import BenchConfig, _global_path
     from npfield_ros1.bench.scenes import scene_map
-    from npfield_ros1.config import read_yaml
-    from npfield_ros1.planners import create_planner
-    from npfield_ros1.resources import config_file
     from npfield_ros1.sim.perception import TrackerPerception
     from npfield_ros1.sim.walkers import Walker
 
     grid = scene_map(scene.map)
-    conf = read_yaml(config_file("planners.yaml"))  # the global path the closed-loop benchmark's planners get
-    name = conf.get("base_global_planner", "npfield_ros1/ThetaStar")
-    plan = create_planner(name, dict(conf.get(name) or {})).make_plan(grid, scene.start, scene.goal)
+    plan = _global_path(scene, grid, BenchConfig())  # the path the closed-loop benchmark's planners get
     if not plan.success:
         return False
     path = np.asarray(plan.path, dtype=float)[:, :2]

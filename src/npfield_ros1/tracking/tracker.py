@@ -174,6 +174,12 @@ def visible_offset(length: float, width: float, heading: float, view: np.ndarray
     return np.array([c * off[0] - s * off[1], s * off[0] + c * off[1]])
 
 
+def _velocity_heading(vx: float, vy: float, cfg: TrackerConfig) -> Optional[float]:
+    """The heading of a velocity, or None for one slower than ``min_heading_speed`` (its
+    direction is noise: the track keeps its last heading)."""
+    return math.atan2(vy, vx) if math.hypot(vx, vy) >= cfg.min_heading_speed else None
+
+
 class _Filter:
     """One track: an IMM over a steady and a manoeuvring constant-velocity model of
     (x, y, vx, vy); ``kf.x`` and ``kf.P`` are the models' combined estimate."""
@@ -227,9 +233,9 @@ class _Filter:
         self.hits += 1
         self.last_update = t
         self.history.append((t, float(self.kf.x[0]), float(self.kf.x[1])))
-        vx, vy = self.kf.x[2], self.kf.x[3]
-        if math.hypot(vx, vy) >= cfg.min_heading_speed:
-            self.heading, self.heading_known = math.atan2(vy, vx), True
+        heading = _velocity_heading(self.kf.x[2], self.kf.x[3], cfg)
+        if heading is not None:
+            self.heading, self.heading_known = heading, True
 
     def state(self, cfg: TrackerConfig) -> np.ndarray:
         """(4,) x, y, vx, vy now: the filter's while it is updated; while it coasts, the
@@ -430,7 +436,8 @@ class ObstacleTracker:
             if trk.hits < self.cfg.confirm_hits:
                 continue
             x, y, vx, vy = (float(v) for v in trk.state(self.cfg))
-            heading = math.atan2(vy, vx) if math.hypot(vx, vy) >= self.cfg.min_heading_speed else trk.heading
+            heading = _velocity_heading(vx, vy, self.cfg)
+            heading = trk.heading if heading is None else heading
             out.append(Track(trk.id, x, y, vx, vy, heading, self.cfg.length, self.cfg.width, trk.kf.P.copy(),
                              trk.hits, trk.t - trk.born, True, trk.t - trk.last_update))
         return out
