@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 
 from npfield_ros1.config import ConfigError
-from npfield_ros1.geometry.kinematics import DiffDriveLimits
+from npfield_ros1.geometry.kinematics import HUSKY_MAX_ALPHA, DiffDriveLimits
 
 
 @dataclass
@@ -30,7 +30,7 @@ class MPCConfig:
     max_obstacles: int = 3  # M nearest obstacles summed
     wall_margin: float = 0.03  # m the exact footprint keeps from cell squares: a command acts up to a cycle late
     obstacle_margin: float = 0.1  # m kept from a walker's predicted box: tracked velocities are noisy
-    walker_speed_margin: float = 0.25  # s: a walker's box grows by speed x this a side (turns, speed changes)
+    walker_speed_margin: float = 0.4  # s: a walker's box grows by speed x this a side (turns, speed changes)
     w_walker: float = 10.0  # weight on entering a walker's predicted disc (the model alone under-predicts fast walkers)
     walker_clearance: float = 0.9  # m centre to centre: the body's half-diagonal 0.6 + a walker's half-width 0.3
     walker_range: float = 6.0  # m: walkers farther than this do not enter the cost
@@ -40,6 +40,9 @@ class MPCConfig:
     people_far: float = 3.0  # m: the full speed from this distance on (linear between)
     people_behind: float = 0.5  # m behind the robot's centre (its half-length) from which people no longer slow it
     check_substeps: int = 5  # samples per stage in the safety check (0.1 s at dt 0.5)
+    # rad/s^2 the base's yaw rate ramps at (husky_velocity_controller's angular.z
+    # max_acceleration): the check rolls plans out with it; 0: the rate changes at once
+    base_yaw_accel: float = HUSKY_MAX_ALPHA
     align_angle: float = 0.35  # rad: a blocked plan this far off the path heading tries turning onto it in place first
     # Tight corners (mpc/corners.py): the reference stops at the vertex and turns there.
     corner_angle: float = 0.3  # rad: sharper path vertices are candidates (0: never); the MPC rounds gentler ones
@@ -103,12 +106,12 @@ class MPCConfig:
                self.walker_clearance, self.walker_range, self.still_speed, self.people_behind, self.align_angle,
                self.corner_angle, self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance,
                self.follow_lookahead, self.evade_commit, self.evade_hold, self.tight_room, self.tight_reach,
-               self.tight_margin, self.stall_time, self.cycle_budget, self.fallback_reserve) < 0 \
+               self.tight_margin, self.stall_time, self.cycle_budget, self.fallback_reserve, self.base_yaw_accel) < 0 \
                 or not self.tight_speed > 0 or not self.tight_arrive > 0 or not self.tight_align > 0 \
                 or not self.stall_distance > 0 or not self.stall_progress > 0 \
                 or self.check_substeps < 1 or not self.corner_yaw_rate > 0 or not self.back_off_speed > 0:
             raise ConfigError("mpc: the margins, walker terms, corner and tight-passage terms, evade_reverse_speed, "
-                              "cycle_budget and fallback_reserve "
+                              "cycle_budget, fallback_reserve and base_yaw_accel "
                               "must be >= 0, check_substeps >= 1, corner_yaw_rate, back_off_speed, tight_speed, "
                               "tight_arrive, tight_align, stall_distance and stall_progress > 0")
         try:

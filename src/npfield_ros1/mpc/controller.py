@@ -43,7 +43,7 @@ class NPFieldMPC:
         self.prev_X = None
         self.last_view = None  # (context, window, robot heading) of the last cycle
         self.detour = None  # (name, sign) of the side kept while a walker is being passed
-        self.exec = BaseExecution(n, cfg.dt, cfg.limits)
+        self.exec = BaseExecution(n, cfg.dt, cfg.limits, cfg.base_yaw_accel)
         self.escape = cfg.escape_limits()
         # The farthest a plan can go, an evasion at the base's limits included: the check's
         # map crop counts everything outside it as a wall, so a shorter reach failed every
@@ -85,8 +85,11 @@ class NPFieldMPC:
         f = (pos - np.floor(pos))[:, None]
         return (1 - f) * U[j] + f * U[np.minimum(j + 1, n - 1)]
 
-    def step(self, state, reference_path, grid: GridMap, obstacles: ObstacleSet = ObstacleSet(), t: float = 0.0):
-        """state (x, y, theta, v) map frame; reference_path (K, 2) map frame; obstacles now.
+    def step(self, state, reference_path, grid: GridMap, obstacles: ObstacleSet = ObstacleSet(), t: float = 0.0,
+             yaw_rate=None):
+        """state (x, y, theta, v) map frame; reference_path (K, 2) map frame; obstacles now;
+        ``yaw_rate`` the base's now [rad/s] (odometry), which the check's rollouts ramp
+        from (None: each plan's first yaw rate, as if reached at once).
 
         Returns (u (2,), predicted trajectory (N+1, 4), info dict). The trajectory and
         info describe the plan executed: after a fallback (``ok`` false, ``status``
@@ -97,6 +100,9 @@ class NPFieldMPC:
         x0 = np.asarray(state, dtype=np.float64)
         if x0.shape != (4,) or not np.all(np.isfinite(x0)):
             raise MPCError("state must be 4 finite numbers (x, y, theta, v)")
+        if yaw_rate is not None and not math.isfinite(yaw_rate):
+            raise MPCError("yaw_rate must be finite, got %r" % (yaw_rate,))
+        w0 = None if yaw_rate is None else float(yaw_rate)
         path = validate_path(reference_path, "reference_path")
         obstacles = as_planned(c, obstacles)
         ref = reference_trajectory(path, x0[:2], cautious_speed(c, x0, obstacles), c.dt, n)
@@ -125,7 +131,7 @@ class NPFieldMPC:
             self.detour = None
         ref_main = ref if self.detour is None else self._shifted(ref, self.detour[1])
         walkers = walker_discs(c, x0, obstacles)
-        tight = self._path_plan(x0, path, obstacles, t)
+        tight = self._path_plan(x0, path, obstacles, t, w0=w0)
         if tight is None:
             sol = self.sqp.solve(x0, ref_main, ctx, window, U0, walkers=walkers)
         else:
@@ -178,13 +184,13 @@ class NPFieldMPC:
                 # A safe plan back towards the path right after an evasion turns the robot
                 # into the walker's way again: the evasion (continued as the fallbacks'
                 # shifted_previous) goes on while it is safe and no closer to the walkers.
-                Xe = self.exec.rollout(x0, self.plan.U, self.plan.n_plan, tau, self.plan.limits)
+                Xe = self.exec.rollout(x0, self.plan.U, self.plan.n_plan, tau, self.plan.limits, w0)
                 ve = self.safety.check(Xe, obstacles)
                 known["shifted_previous"] = (Xe, ve)
                 if ve.safe and ve.clearance >= verdict.clearance:
                     fallback = "evading"
         if fallback is None and tight is None and self.stall.follow(x0, X, path, t):
-            follow = self._path_plan(x0, path, obstacles, t, tight_only=False)
+            follow = self._path_plan(x0, path, obstacles, t, tight_only=False, w0=w0)
             if follow is None:
                 self.stall.reset()  # the optimised plan decides; the clock restarts
             else:
@@ -198,7 +204,7 @@ class NPFieldMPC:
         t_fb = time.perf_counter()
         plan = ExecutedPlan(U, n, t)  # what the next cycle continues from
         if fallback is not None:
-            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref, path, known)
+            fb = self._fallback(x0, U, X, verdict, fallback, tau, t, obstacles, ref, path, known, w0)
             U, X, u0, limits, plan, status, verdict = fb.U, fb.X, fb.u0, fb.limits, fb.plan, fb.status, fb.verdict
             v_bounds = fb.v_bounds
             # info describes the plan executed, not the optimised one it replaced.
@@ -223,7 +229,7 @@ class NPFieldMPC:
         }
         return u0, X, info
 
-    def _path_plan(self, x0, path, obstacles, t, tight_only=True):
+    def _path_plan(self, x0, path, obstacles, t, tight_only=True, w0=None):
         """The path driven segment by segment (:mod:`.passages`) when that checks safe:
         ((U, X), verdict); else None. ``tight_only``: only in a tight passage, checked with
         its margin. Not during an evasion's commitment (that goes on first)."""
@@ -235,7 +241,7 @@ class NPFieldMPC:
             return None
         speed = min(c.tight_speed, cautious_speed(c, x0, obstacles))
         U, k = self.passage.plan(x0, stretch, self.exec, speed)
-        X = self.exec.rollout(x0, U, k)
+        X = self.exec.rollout(x0, U, k, w0=w0)
         verdict = self.safety.check(X, obstacles, wall_margin=c.tight_margin if tight_only else None)
         if not verdict.safe:
             return None
@@ -249,11 +255,11 @@ class NPFieldMPC:
         h = float(ref[min(2, len(ref) - 1), 2])
         return h if abs(wrap_angle(h - x0[2])) > self.cfg.align_angle else None
 
-    def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles, ref=None, path=None, known=None):
+    def _fallback(self, x0, U, X, verdict, fallback, tau, t, obstacles, ref=None, path=None, known=None, w0=None):
         """The executed plan when the optimised one is unusable (:class:`.fallbacks.Fallbacks`):
         a :class:`Fallback`."""
         return self.fallbacks.choose(x0, U, X, verdict, fallback, tau, t, obstacles, self.plan, self.stuck_since,
-                                     self._align_heading(x0, ref), path, known)
+                                     self._align_heading(x0, ref), path, known, w0)
 
     def reset(self):
         self.plan = self.prev_X = self.detour = self.stuck_since = self.evading_since = None

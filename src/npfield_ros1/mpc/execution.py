@@ -2,8 +2,11 @@
 evasions out with.
 
 Unlike the SQP's model (RK4, linear in v), this one stops inside a stage, saturates the
-speed where cmd_vel is clipped, and brakes at a_max with omega 0 once a plan's stages
-run out; a plan is re-checked one control cycle (a fifth of a stage) after it was made.
+speed where cmd_vel is clipped, brakes at a_max with omega 0 once a plan's stages run
+out, and ramps the yaw rate at the base's angular acceleration (the velocity controller
+limits it: stopping a 1 rad/s turn at once would leave the heading 0.08 rad short of
+where the base really ends, 4 cm at a body corner, more than the wall margin); a plan is
+re-checked one control cycle (a fifth of a stage) after it was made.
 """
 
 import math
@@ -15,8 +18,13 @@ from npfield_ros1.geometry.path import path_length, point_at, project
 
 
 class BaseExecution:
-    def __init__(self, horizon: int, dt: float, limits):
+    # s: the longest piece a yaw-rate ramp is integrated in at a constant (mid-piece) rate;
+    # the velocity controller's own 50 Hz loop
+    RAMP_PIECE = 0.02
+
+    def __init__(self, horizon: int, dt: float, limits, yaw_accel: float = 0.0):
         self.n, self.dt, self.limits = int(horizon), float(dt), limits
+        self.yaw_accel = float(yaw_accel)  # rad/s^2 the base ramps its yaw rate at; 0: at once
 
     def braking(self, x0):
         """Controls (N, 2), omega = 0, whose stage averages stop the base: the warm start
@@ -106,20 +114,40 @@ class BaseExecution:
         a = -math.copysign(lim.a_max, v) if v != 0 else 0.0
         return a, 0.0, min(0.0, v), max(0.0, v)
 
-    def rollout(self, x0, U, n_plan=None, shift=0.0, limits=None):
+    def ramped(self, s, a, w_now, w, T, lo, hi):
+        """(state, yaw rate) after T seconds of acceleration ``a`` with the yaw rate moving
+        from ``w_now`` towards ``w`` at yaw_accel (:meth:`segment` once it is there)."""
+        if self.yaw_accel <= 0.0 or w_now == w:
+            return self.segment(s, a, w, T, lo, hi), w
+        if T <= 0.0:
+            return s, w_now
+        t_ramp = min(T, abs(w - w_now) / self.yaw_accel)
+        pieces = max(1, int(math.ceil(t_ramp / self.RAMP_PIECE - 1e-9)))
+        h = t_ramp / pieces
+        step = math.copysign(self.yaw_accel * h, w - w_now)
+        for _ in range(pieces):
+            s = self.segment(s, a, w_now + 0.5 * step, h, lo, hi)
+            w_now += step
+        if t_ramp >= T - 1e-12:
+            return s, (w if abs(w_now - w) < 1e-9 else w_now)
+        return self.segment(s, a, w, T - t_ramp, lo, hi), w
+
+    def rollout(self, x0, U, n_plan=None, shift=0.0, limits=None, w0=None):
         """(N+1, 4) states at t = 0, dt, .., N dt when the base executes plan time
-        [shift, shift + N dt) of ``U`` (stage j on [j dt, (j + 1) dt)) from ``x0``."""
+        [shift, shift + N dt) of ``U`` (stage j on [j dt, (j + 1) dt)) from ``x0``, its
+        yaw rate ``w0`` now (None: the first control's, as if it were there at once)."""
         n, dt = self.n, self.dt
         n_plan = n if n_plan is None else n_plan
         s = np.asarray(x0, dtype=np.float64).copy()
         out = [s.copy()]
         tau = float(shift)
+        w_now = None if w0 is None else float(w0)
         for k in range(1, n + 1):
             t_out = shift + k * dt
             while tau < t_out - 1e-9:
                 t_next = min(t_out, (math.floor(tau / dt + 1e-9) + 1) * dt)
                 a, w, lo, hi = self.control(U, n_plan, tau, s[3], limits)
-                s = self.segment(s, a, w, t_next - tau, lo, hi)
+                s, w_now = self.ramped(s, a, w if w_now is None else w_now, w, t_next - tau, lo, hi)
                 tau = t_next
             out.append(s.copy())
         return np.array(out)

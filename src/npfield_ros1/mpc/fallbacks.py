@@ -49,7 +49,8 @@ class Fallbacks:
     def __init__(self, cfg, execution, safety, escape):
         self.cfg, self.exec, self.safety, self.escape = cfg, execution, safety, escape
 
-    def choose(self, x0, U, X, verdict, fallback, tau, t, obstacles, plan, stuck_since, heading, path=None, known=None):
+    def choose(self, x0, U, X, verdict, fallback, tau, t, obstacles, plan, stuck_since, heading, path=None, known=None,
+               w0=None):
         """The executed plan when the optimised one is unusable, the first that checks safe
         of: 0) with a wall in its way, the global path followed by pure pursuit; 1) the
         optimised plan up to its first unsafe stage, braking from there (keeps
@@ -60,7 +61,8 @@ class Fallbacks:
         5) an evasion, when even a stop is reached by a walker's predicted box. With none
         safe: the wall-clear candidate that keeps farthest from the obstacles (braking
         when none is wall-clear). All are rolled out as the base executes them; ``known``
-        holds the (X, verdict) of candidates the cycle already rolled out and checked.
+        holds the (X, verdict) of candidates the cycle already rolled out and checked;
+        ``w0`` is the base's yaw rate now, which the rollouts ramp from.
 
         Returns a :class:`Fallback`."""
         c, n = self.cfg, self.cfg.horizon
@@ -105,7 +107,7 @@ class Fallbacks:
                 # cost a fraction of one by one.
                 kind = name.startswith("evade_")
                 todo = [q for q in queue[i:] if q[0].startswith("evade_") == kind and q[0] not in checked]
-                Xs = [ex.rollout(x0, q[1], q[2], q[3], q[4]) for q in todo]
+                Xs = [ex.rollout(x0, q[1], q[2], q[3], q[4], w0) for q in todo]
                 for q, Xq, vq in zip(todo, Xs, self.safety.check_many(Xs, obstacles)):
                     checked[q[0]] = (Xq, vq)
             Xc, v = checked[name]

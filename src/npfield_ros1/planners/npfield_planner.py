@@ -100,7 +100,8 @@ class NPFieldPlanner(PathFollowerMixin, LocalPlanner):
             state_at, world = delayed(state, world)  # the command's v is still the speed reached after a period
         else:
             state_at = state
-        u, X, info = self.mpc.step(state_at.as_array(), self.path, world.grid, world.obstacles, world.t)
+        u, X, info = self.mpc.step(state_at.as_array(), self.path, world.grid, world.obstacles, world.t,
+                                   yaw_rate=state_at.w)
         # An escape executes within its own (the base's) limits, a plan within the planner's.
         cmd = velocity_command(state, u[0], u[1], self.cfg.control_period, info.get("limits") or self.cfg.mpc.limits)
         if info.get("v_bounds") is not None:

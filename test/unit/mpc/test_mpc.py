@@ -166,13 +166,16 @@ def test_previous_plan_continued_from_the_clock(potential):
     mpc = NPFieldMPC(MPCConfig(), potential, FOLDED)
     U = np.column_stack([np.linspace(0.4, -0.4, 10), np.linspace(0.5, -0.5, 10)])
     x0 = np.array([1.0, 2.0, 0.3, 0.2])
-    fine = [x0]
-    for _ in range(60):  # 0.1 s steps along the plan, as the base drives it
+    fine, w = [x0], [U[0, 1]]
+    for _ in range(60):  # 0.1 s steps along the plan, as the base drives it (its yaw rate ramping)
         t = 0.1 * (len(fine) - 1)
         j = min(int(t / 0.5 + 1e-9), 9)
-        fine.append(mpc.exec.segment(fine[-1], U[j, 0], U[j, 1], 0.1, mpc.cfg.limits.v_min, mpc.cfg.limits.v_max))
+        s, w_next = mpc.exec.ramped(fine[-1], U[j, 0], w[-1], U[j, 1], 0.1, mpc.cfg.limits.v_min,
+                                    mpc.cfg.limits.v_max)
+        fine.append(s)
+        w.append(w_next)
     fine = np.array(fine)
-    X = mpc.exec.rollout(fine[1], U, shift=0.1)  # re-checked one cycle later
+    X = mpc.exec.rollout(fine[1], U, shift=0.1, w0=w[1])  # re-checked one cycle later
     np.testing.assert_allclose(X[:10, :2], fine[1::5][:10, :2], atol=1e-6)  # X[10] brakes: past the plan
     assert (fine[:, 3] >= mpc.cfg.limits.v_min - 1e-12).all()  # the speed saturates at v_min
     mpc.plan = ExecutedPlan(U, 10, 3.0)

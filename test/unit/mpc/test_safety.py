@@ -152,8 +152,11 @@ def test_an_unavoidable_walker_is_met_as_late_as_possible(mpc):
     X, status = fb.X, fb.status
     chosen = mpc.safety.check(X, walker)
     assert not chosen.safe and status.startswith("unsafe_plan:evade_")
-    assert (chosen.first_obstacle, chosen.min_obstacle_distance) >= (braking.first_obstacle, braking.min_obstacle_distance)
-    assert chosen.first_obstacle > braking.first_obstacle or chosen.min_obstacle_distance > braking.min_obstacle_distance
+    # Ranked first by the room kept from the walker as tracked (its box not grown): braking
+    # is walked into, the escape is not; with that equal, by the latest contact.
+    assert braking.clearance == 0.0
+    assert chosen.clearance > 0.0 or (chosen.first_obstacle, chosen.min_obstacle_distance) > (
+        braking.first_obstacle, braking.min_obstacle_distance)
 
 
 @pytest.mark.parametrize("reverse, short", [(0.5, True), (1.0, False)])
@@ -251,13 +254,15 @@ def _evasion_cycles(mpc, cycles=14):
 
 
 def test_an_evasion_goes_on_rather_than_turning_back_into_the_walkers_way(mpc):
-    statuses = _evasion_cycles(mpc)
-    first = next(k for k, s in enumerate(statuses) if ":evade_" in s)
-    assert any(s.startswith("evading:") for s in statuses[first + 1:first + 11]), statuses  # within evade_commit
+    statuses = _evasion_cycles(mpc, cycles=20)
+    chosen = [k for k, s in enumerate(statuses) if ":evade_" in s]
+    # Within evade_commit of an evasion's choice, a plan that checks safe again does not
+    # end it (while the plans are unsafe it goes on as the fallbacks' shifted_previous).
+    assert any(any(s.startswith("evading:") for s in statuses[k + 1:k + 11]) for k in chosen), statuses
     saved = mpc.cfg.evade_commit
     mpc.cfg.evade_commit = 0.0  # re-deciding every cycle: never "evading"
     try:
-        assert not any(s.startswith("evading:") for s in _evasion_cycles(mpc)), statuses
+        assert not any(s.startswith("evading:") for s in _evasion_cycles(mpc, cycles=20)), statuses
     finally:
         mpc.cfg.evade_commit = saved
         mpc.reset()
@@ -316,3 +321,21 @@ def test_an_escape_braking_past_its_stages_stops_at_zero_instead_of_reversing(mp
     cmd = velocity_command(RobotState(*x0[:3], v=0.1), fb.u0[0], fb.u0[1], 0.1, fb.limits)
     assert cmd.v < 0  # the acceleration alone would reverse
     assert fb.v_bounds == (0.0, 0.1)  # the speed sent stays between the current one and a stop
+
+
+def test_stopping_a_turn_next_to_a_wall_is_judged_with_the_base_turning_on(mpc):
+    """The turning-wall case: the body turns in place at 1 rad/s, its lowest corner
+    3.5 cm above a wall. Braking now checks safe if the turn stopped at once (3.5 cm >
+    the 3 cm margin), but the base's yaw rate ramps down at 6 rad/s^2 and the heading goes
+    on by 0.083 rad, bringing that corner to the wall: the controller's check, rolled out
+    from the base's yaw rate, rejects it."""
+    th = 0.3
+    low = 0.5 * math.sin(th) + 0.33 * math.cos(th)  # the footprint's reach below its centre
+    grid = _wall_below()
+    x0 = np.array([3.0, 2.6 + low + 0.035, th, 0.0])
+    mpc.safety.prepare(grid, x0[:2])
+    Ub = mpc.exec.braking(x0)
+    assert mpc.safety.check(mpc.exec.rollout(x0, Ub), ObstacleSet()).wall_clear
+    assert not mpc.safety.check(mpc.exec.rollout(x0, Ub, w0=1.0), ObstacleSet()).wall_clear
+    # The same stop from a turn that lifts the corner off the wall stays clear.
+    assert mpc.safety.check(mpc.exec.rollout(x0, Ub, w0=-1.0), ObstacleSet()).wall_clear
