@@ -121,16 +121,18 @@ class BaseExecution:
             return self.segment(s, a, w, T, lo, hi), w
         if T <= 0.0:
             return s, w_now
-        t_ramp = min(T, abs(w - w_now) / self.yaw_accel)
+        t_full = abs(w - w_now) / self.yaw_accel  # s until the rate reaches w
+        t_ramp = min(T, t_full)
         pieces = max(1, int(math.ceil(t_ramp / self.RAMP_PIECE - 1e-9)))
         h = t_ramp / pieces
         step = math.copysign(self.yaw_accel * h, w - w_now)
-        for _ in range(pieces):
-            s = self.segment(s, a, w_now + 0.5 * step, h, lo, hi)
-            w_now += step
-        if t_ramp >= T - 1e-12:
-            return s, (w if abs(w_now - w) < 1e-9 else w_now)
-        return self.segment(s, a, w, T - t_ramp, lo, hi), w
+        for i in range(pieces):
+            s = self.segment(s, a, w_now + (i + 0.5) * step, h, lo, hi)
+        if t_full > T + 1e-12:
+            return s, w_now + pieces * step  # still ramping when the piece ends
+        if T - t_ramp > 1e-12:
+            s = self.segment(s, a, w, T - t_ramp, lo, hi)
+        return s, w
 
     def rollout(self, x0, U, n_plan=None, shift=0.0, limits=None, w0=None):
         """(N+1, 4) states at t = 0, dt, .., N dt when the base executes plan time

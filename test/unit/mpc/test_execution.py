@@ -74,7 +74,7 @@ def test_the_rollout_ramps_the_yaw_rate_as_the_base_does():
     assert ramped[-1, 2] - 0.3 == pytest.approx(1.0 / 12.0, abs=1e-3)
     assert ramped[-1, 2] == pytest.approx(_shim_drive(x0, 1.0, U, 5.0)[2], abs=0.015)
     # From a turn the other way onto a turn while driving: the same ramp, and the
-    # position follows the shim's within a centimetre over the horizon.
+    # pose follows the shim's within 2 cm (and 0.02 rad) over the horizon.
     x1 = np.array([0.0, 0.0, 0.0, 0.3])
     U1 = np.tile([0.0, 0.8], (c.horizon, 1))
     X1 = ex.rollout(x1, U1, w0=-0.8)
