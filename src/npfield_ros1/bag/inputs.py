@@ -170,8 +170,17 @@ def obstacles_of(msg, topic: str) -> List[MovingObstacle]:
         vx, vy = float(o.velocities.twist.linear.x), float(o.velocities.twist.linear.y)
         vals = (cx, cy, vx, vy, float(o.length), float(o.width))
         if all(math.isfinite(v) for v in vals) and o.length > 0 and o.width > 0:
-            out.append(MovingObstacle(cx, cy, yaw_of(o.orientation), vx, vy, float(o.length), float(o.width), int(o.id)))
+            out.append(MovingObstacle(cx, cy, yaw_of(o.orientation), vx, vy, float(o.length), float(o.width), int(o.id),
+                                      unseen_of(msg.header, o.header)))
     return out
+
+
+def unseen_of(array_header, header) -> float:
+    """s an obstacle of an array has gone unmeasured: the tracker stamps a coasting track
+    with its last measurement (0 for an unstamped one or one measured at the array's time)."""
+    if header is None or (header.stamp.sec == 0 and header.stamp.nanosec == 0):
+        return 0.0
+    return max(0.0, stamp_of(array_header) - stamp_of(header))
 
 
 def in_frame(obstacles: List[MovingObstacle], pose) -> List[MovingObstacle]:
@@ -181,7 +190,7 @@ def in_frame(obstacles: List[MovingObstacle], pose) -> List[MovingObstacle]:
     for o in obstacles:
         gx, gy = transform_points(np.array([[o.x, o.y]]), pose)[0]
         out.append(MovingObstacle(float(gx), float(gy), o.theta + pose[2], c * o.vx - s * o.vy, s * o.vx + c * o.vy,
-                                  o.length, o.width, o.id))
+                                  o.length, o.width, o.id, o.unseen))
     return out
 
 
@@ -235,4 +244,5 @@ class TrackedObstacles:
             self.dropped += 1
             return
         self.scans += 1
-        self.latest = (stamp, [MovingObstacle(t.x, t.y, t.heading, t.vx, t.vy, t.length, t.width, t.id) for t in tracks])
+        self.latest = (stamp, [MovingObstacle(t.x, t.y, t.heading, t.vx, t.vy, t.length, t.width, t.id, t.unseen)
+                               for t in tracks])

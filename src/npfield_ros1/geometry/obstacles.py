@@ -26,6 +26,9 @@ class MovingObstacle:
     length: float = 0.7  # m along theta
     width: float = 0.5  # m across
     id: int = 0
+    # s since the track's last measurement (a tracker coasting it, e.g. behind the laser's
+    # field of view); 0: measured now
+    unseen: float = 0.0
 
     @property
     def speed(self) -> float:
@@ -87,6 +90,11 @@ class ObstacleSet:
         fp = np.asarray(footprints, dtype=np.float64)
         if not self.obstacles:
             return np.full(len(fp), np.inf)
+        return self.footprint_distances_each(fp, times, pairs).min(axis=0)
+
+    def footprint_distances_each(self, footprints: np.ndarray, times: Sequence[float], pairs=None) -> np.ndarray:
+        """(M, N): :meth:`footprint_distances` per obstacle (+inf for pairs left out)."""
+        fp = np.asarray(footprints, dtype=np.float64)
         times = np.asarray(times, dtype=np.float64)
         m = len(self.obstacles)
         keep = np.ones((m, len(fp)), bool) if pairs is None else np.asarray(pairs, dtype=bool)
@@ -96,7 +104,7 @@ class ObstacleSet:
             boxes = np.concatenate([transform_points(rectangle_polygon(o.length, o.width), o.pose_at(times[keep[j]]))
                                     for j, o in enumerate(self.obstacles)])  # (pairs, 4, 2)
             out[j_obs, i_fp] = polygon_distances(fp[i_fp], boxes)
-        return out.min(axis=0)
+        return out
 
     def predicted_poses(self, times: Sequence[float]) -> np.ndarray:
         """(M, T, 3) poses at ``times``."""

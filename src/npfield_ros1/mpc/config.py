@@ -31,6 +31,11 @@ class MPCConfig:
     wall_margin: float = 0.03  # m the exact footprint keeps from cell squares: a command acts up to a cycle late
     obstacle_margin: float = 0.1  # m kept from a walker's predicted box: tracked velocities are noisy
     walker_speed_margin: float = 0.4  # s: a walker's box grows by speed x this a side (turns, speed changes)
+    # m/s a track coasting unseen (behind the laser, shadowed) may have strayed from its
+    # prediction per second since its last measurement and of the plan, in the safety check:
+    # a walker that turns behind the robot (0: a coasting track trusted as measured); the
+    # tracker's own gate widens as fast
+    unseen_growth: float = 0.5
     w_walker: float = 10.0  # weight on entering a walker's predicted disc (the model alone under-predicts fast walkers)
     walker_clearance: float = 0.9  # m centre to centre: the body's half-diagonal 0.6 + a walker's half-width 0.3
     walker_range: float = 6.0  # m: walkers farther than this do not enter the cost
@@ -102,8 +107,9 @@ class MPCConfig:
             raise ConfigError("mpc.qp_solver: CasADi has no QP plugin %r (daqp, qpoases, qrqp, osqp, ...)" % self.qp_solver)
         if min(self.w_pos, self.w_heading, self.w_speed, self.w_a, self.w_w, self.w_obstacle) < 0:
             raise ConfigError("mpc weights must be >= 0")
-        if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin, self.w_walker,
-               self.walker_clearance, self.walker_range, self.still_speed, self.people_behind, self.align_angle,
+        if min(self.wall_margin, self.obstacle_margin, self.evade_reverse_speed, self.walker_speed_margin,
+               self.unseen_growth, self.w_walker, self.walker_clearance, self.walker_range, self.still_speed,
+               self.people_behind, self.align_angle,
                self.corner_angle, self.corner_room, self.corner_behind, self.stuck_time, self.back_off_distance,
                self.follow_lookahead, self.evade_commit, self.evade_hold, self.tight_room, self.tight_reach,
                self.tight_margin, self.stall_time, self.cycle_budget, self.fallback_reserve, self.base_yaw_accel) < 0 \

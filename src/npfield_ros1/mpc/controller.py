@@ -50,7 +50,7 @@ class NPFieldMPC:
         # escape that drives on for the horizon.
         reach = max(cfg.limits.v_max, self.escape.v_max, -self.escape.v_min) * n * cfg.dt
         self.safety = SafetyCheck(self.footprint, cfg.dt, cfg.check_substeps, cfg.wall_margin, cfg.obstacle_margin, reach,
-                                  cfg.walker_speed_margin)
+                                  cfg.walker_speed_margin, cfg.unseen_growth)
         self.corners = CornerTurns(cfg)
         self.passage = TightPassage(cfg)
         self.stall = StallWatch(cfg)

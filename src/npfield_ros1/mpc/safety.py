@@ -35,13 +35,16 @@ class SafetyCheck:
     once per cycle with the map around the robot."""
 
     def __init__(self, footprint, dt: float, substeps: int, wall_margin: float, obstacle_margin: float,
-                 reach: float, speed_margin: float = 0.0):
+                 reach: float, speed_margin: float = 0.0, unseen_growth: float = 0.0):
         self.footprint = np.asarray(footprint, dtype=np.float64)
         self.checker = FootprintChecker(self.footprint)
         self.dt, self.substeps = float(dt), max(1, int(substeps))
         self.wall_margin, self.obstacle_margin = float(wall_margin), float(obstacle_margin)
         self.reach = float(reach)  # m from the robot that a plan can sweep
         self.speed_margin = float(speed_margin)  # s: a walker's box grows by its speed x this on each side
+        # m/s: a track coasting unseen may be anywhere this much farther from its prediction
+        # per second since its last measurement (the seconds of the plan included)
+        self.unseen_growth = float(unseen_growth)
         self.grid = None
 
     def prepare(self, grid: GridMap, centre) -> None:
@@ -122,23 +125,34 @@ class SafetyCheck:
             centres = obstacles.predicted_poses(t_dense)[..., :2]  # (O, M * N * S, 2)
             cd = np.hypot(*np.moveaxis(centres - dense.reshape(-1, 3)[None, :, :2], 2, 0))  # (O, M * N * S)
             r_robot = self.checker.radius
+            # A coasting track's reach (O, M * N * S): where the walker may be by then, its
+            # box grown by unseen_growth per second unseen (a walker that turned where the
+            # laser could not see it); 0 for tracks measured now.
+            grow = np.array([self.unseen_growth * o.unseen if o.unseen > 0 else 0.0 for o in obstacles.obstacles])
+            reach = (grow[:, None] > 0) * (grow[:, None] + self.unseen_growth * t_dense[None, :])
             nearest = np.full(m, np.inf)
-            np.minimum.at(nearest, rows, (cd + r_robot).min(axis=0))  # (M,) a bound on each plan's nearest
+            np.minimum.at(nearest, rows, (cd + r_robot - reach).min(axis=0))  # (M,) a bound on each plan's nearest
             bound = np.maximum(nearest, self.obstacle_margin)[rows] + 1e-9
 
             def pairs(boxes):  # (O, M * N * S) bool
                 half = np.array([0.5 * math.hypot(o.length, o.width) for o in boxes.obstacles])
-                return cd - r_robot - half[:, None] <= bound[None, :]
+                return cd - r_robot - half[:, None] - reach <= bound[None, :]
+
+            def distances(boxes):  # (M, N * S): to the nearest box, less each one's reach
+                each = boxes.footprint_distances_each(rob, t_dense, pairs(boxes))  # (O, M * N * S)
+                return np.maximum(each - reach, 0.0).min(axis=0).reshape(m, -1)
 
             d_dense = obstacles.footprint_distances(rob, t_dense, pairs(obstacles)).reshape(m, -1)  # (M, N * S)
             clearance = d_dense.min(axis=1)
+            if reach.any():
+                d_dense = distances(obstacles)
             if self.speed_margin > 0:
                 # A fast walker can turn or speed up before the next cycle sees it: its box
                 # grows with its speed (0.3 m/s: +8 cm a side; 1.2 m/s: +30 cm).
                 grown = ObstacleSet([replace(o, length=o.length + 2 * self.speed_margin * o.speed,
                                              width=o.width + 2 * self.speed_margin * o.speed)
                                      for o in obstacles.obstacles])
-                d_dense = grown.footprint_distances(rob, t_dense, pairs(grown)).reshape(m, -1)
+                d_dense = distances(grown)
             hit = d_dense <= self.obstacle_margin
             first_obs = np.where(hit.any(axis=1), t_plan[np.argmax(hit, axis=1)], math.inf)
             d = d_dense.reshape(m, n, -1).min(axis=2)  # (M, N)

@@ -14,7 +14,8 @@ from npfield_ros1.planners.local_common import PathFollowerMixin, delayed, plugi
 # What live tuning may change: the mpc: keys below, and limits: keys as limits_<name>.
 # The horizon, step, solver and model stay: they shape the compiled problem.
 TUNABLE_MPC = ("speed", "people_speed", "people_near", "people_far", "w_obstacle", "w_walker", "w_pos", "w_heading",
-               "detour_offset", "wall_margin", "obstacle_margin", "walker_speed_margin", "evade_reverse_speed")
+               "detour_offset", "wall_margin", "obstacle_margin", "walker_speed_margin", "unseen_growth",
+               "evade_reverse_speed")
 TUNABLE_LIMITS = ("v_max", "a_max", "w_max")
 
 

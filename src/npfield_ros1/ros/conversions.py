@@ -104,9 +104,11 @@ def obstacle_msg(obstacle_id: int, x: float, y: float, yaw: float, vx: float, vy
     return m
 
 
-def obstacle_from_msg(o: DynamicObstacle, topic: str = "obstacles") -> MovingObstacle:
+def obstacle_from_msg(o: DynamicObstacle, topic: str = "obstacles", stamp=None) -> MovingObstacle:
     """The box of one DynamicObstacle in its header's frame (centre = mean of the outline);
-    raises RosInterfaceError for an empty outline, non-finite values or no size."""
+    raises RosInterfaceError for an empty outline, non-finite values or no size. ``stamp``:
+    the array's stamp [s]; an obstacle stamped earlier (the tracker's last measurement of a
+    coasting track) has been unseen for the difference."""
     if not o.polygon.points:
         raise RosInterfaceError("%s: obstacle %d has an empty polygon" % (topic, o.id))
     cx = float(np.mean([p.x for p in o.polygon.points]))
@@ -115,7 +117,10 @@ def obstacle_from_msg(o: DynamicObstacle, topic: str = "obstacles") -> MovingObs
     vx, vy = float(o.velocities.twist.linear.x), float(o.velocities.twist.linear.y)
     if not all(math.isfinite(v) for v in (cx, cy, vx, vy, o.length, o.width)) or o.length <= 0 or o.width <= 0:
         raise RosInterfaceError("%s: obstacle %d is not finite or has no size" % (topic, o.id))
-    return MovingObstacle(cx, cy, yaw, vx, vy, float(o.length), float(o.width), int(o.id))
+    unseen = 0.0
+    if stamp is not None and not o.header.stamp.is_zero():
+        unseen = max(0.0, float(stamp) - o.header.stamp.to_sec())
+    return MovingObstacle(cx, cy, yaw, vx, vy, float(o.length), float(o.width), int(o.id), unseen)
 
 
 def scan_from_msg(msg: LaserScan, topic: str = "scan", keep_inf: bool = False):

@@ -123,7 +123,7 @@ class NavigationInputs:
         try:
             if msg.obstacles and not msg.header.frame_id:
                 raise RosInterfaceError("%s: empty header.frame_id" % topic)
-            obs = [obstacle_from_msg(m, topic) for m in msg.obstacles]
+            obs = [obstacle_from_msg(m, topic, msg.header.stamp.to_sec()) for m in msg.obstacles]
         except INPUT_ERRORS as exc:
             self.rejections("rejected %s: %s" % (topic, exc))
             return
@@ -219,7 +219,7 @@ class NavigationInputs:
             for o in obs:
                 gx, gy = transform_points(np.array([[o.x, o.y]]), pose)[0]
                 out.append(MovingObstacle(gx, gy, o.theta + pose[2], c * o.vx - s * o.vy, s * o.vx + c * o.vy,
-                                          o.length, o.width, o.id))
+                                          o.length, o.width, o.id, o.unseen))
             obs = out
         snap.obstacles = ObstacleSet(list(obs))
         snap.newest_stamp = max(snap.newest_stamp, stamp)

@@ -61,4 +61,5 @@ class TrackerPerception:
         self.tick(t, pose)
         age = t - self.t_scan
         return ObstacleSet([MovingObstacle(tr.x + tr.vx * age, tr.y + tr.vy * age, tr.heading, tr.vx, tr.vy,
-                                           tr.length, tr.width, tr.id) for tr in self.tracks])
+                                           tr.length, tr.width, tr.id, tr.unseen + age if tr.unseen > 0 else 0.0)
+                            for tr in self.tracks])

@@ -323,6 +323,29 @@ def test_an_escape_braking_past_its_stages_stops_at_zero_instead_of_reversing(mp
     assert fb.v_bounds == (0.0, 0.1)  # the speed sent stays between the current one and a stop
 
 
+def test_a_track_lost_from_view_is_kept_clear_of_as_far_as_it_can_have_walked():
+    grid = GridMap(np.zeros((60, 80), np.int8), 0.1)
+    trusting = SafetyCheck(FOLDED, 0.5, 5, 0.0, 0.1, 2.5)
+    wary = SafetyCheck(FOLDED, 0.5, 5, 0.0, 0.1, 2.5, unseen_growth=0.5)
+    for chk in (trusting, wary):
+        chk.prepare(grid, (3.0, 3.0))
+    # A standing walker whose track coasts behind the stopped robot, 1.15 m from its rear
+    # (body 0.5 m behind the centre, box 0.35 m): unseen for 1 s, it may be 0.5 m off its
+    # prediction now and 0.5 m farther each second of the plan.
+    lost = MovingObstacle(1.0, 3.0, 0.0, 0.0, 0.0, unseen=1.0)
+    stopped = np.tile([3.0, 3.0, 0.0, 0.0], (11, 1))
+    assert trusting.check(stopped, ObstacleSet([lost])).safe
+    v = wary.check(stopped, ObstacleSet([lost]))
+    # reach 0.5 (1 + t) meets the 1.15 m less the 0.1 m margin at t = 1.1 s
+    assert not v.safe and v.first_obstacle == pytest.approx(1.1)
+    assert v.clearance == pytest.approx(1.15)  # the track as predicted: no reach
+    # The same walker measured now is trusted; driving away at 0.5 m/s keeps pace with the reach.
+    assert wary.check(stopped, ObstacleSet([replace(lost, unseen=0.0)])).safe
+    away = stopped.copy()
+    away[:, 0] += 0.5 * 0.5 * np.arange(11)
+    assert wary.check(away, ObstacleSet([lost])).safe
+
+
 def test_stopping_a_turn_next_to_a_wall_is_judged_with_the_base_turning_on(mpc):
     """The turning-wall case: the body turns in place at 1 rad/s, its lowest corner
     3.5 cm above a wall. Braking now checks safe if the turn stopped at once (3.5 cm >

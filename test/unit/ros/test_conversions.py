@@ -72,3 +72,19 @@ def test_obstacle_message_fields():
     assert xs == [0.75, 0.75, 1.25, 1.25]  # length along y after the quarter turn
     assert (m.velocities.twist.linear.x, m.velocities.twist.linear.y) == (0.3, -0.1)
     assert m.velocities.covariance[0] == 0.01 and m.velocities.covariance[7] == 0.02
+
+
+def test_a_coasting_track_is_read_with_the_time_it_has_gone_unseen():
+    import rospy
+    from std_msgs.msg import Header
+
+    from npfield_ros1.ros.conversions import obstacle_from_msg, obstacle_msg
+
+    # The tracker stamps a coasting track with its last measurement, the array with the scan.
+    coasting = obstacle_msg(3, 1.0, 2.0, 0.0, 0.5, 0.0, 0.7, 0.5, Header(frame_id="map", stamp=rospy.Time(9.5)))
+    assert obstacle_from_msg(coasting, "obstacles", stamp=11.0).unseen == pytest.approx(1.5)
+    measured = obstacle_msg(4, 1.0, 2.0, 0.0, 0.5, 0.0, 0.7, 0.5, Header(frame_id="map", stamp=rospy.Time(11.0)))
+    assert obstacle_from_msg(measured, "obstacles", stamp=11.0).unseen == 0.0
+    unstamped = obstacle_msg(5, 1.0, 2.0, 0.0, 0.5, 0.0, 0.7, 0.5, Header(frame_id="map"))
+    assert obstacle_from_msg(unstamped, "obstacles", stamp=11.0).unseen == 0.0
+    assert obstacle_from_msg(coasting).unseen == 0.0  # no array stamp given: nothing to compare with
