@@ -45,6 +45,7 @@ from std_msgs.msg import Bool, Float64, UInt32
 from std_srvs.srv import Empty
 from visualization_msgs.msg import MarkerArray
 
+from npfield_ros1.geometry.kinematics import HUSKY_MAX_V
 from npfield_ros1.msg import DynamicObstacleArray, NavigationStats
 from npfield_ros1.ros.conversions import obstacle_from_msg
 from ros_helpers import Latest, move_base_goal, wait_for_subscriber
@@ -308,15 +309,27 @@ class TestNavigation(unittest.TestCase):
         self.assertAlmostEqual(running["limits_v_max"], 0.5)
         got = client.update_configuration({"limits_v_max": 0.25, "speed": 0.2, "people_speed": 0.1})
         self.assertAlmostEqual(got["limits_v_max"], 0.25)
-        # A goal back towards the start: the new limit holds from the first command on.
-        fastest = [0.0]
-        sub = rospy.Subscriber("/cmd_vel", Twist, lambda m: fastest.__setitem__(0, max(fastest[0], m.linear.x)))
+        # A goal back towards the start: the new limit holds from the first command on, up
+        # to an escape (a walker predicted to reach the robot, or a lost one that may), which
+        # runs within the base's limits by design.
+        sent, escaped = [], []  # (receive time, linear.x); receive times of cycles that chose an escape
+        sub = rospy.Subscriber("/cmd_vel", Twist, lambda m: sent.append((time.time(), m.linear.x)))
+        esc = rospy.Subscriber("/move_base/stats", NavigationStats,
+                               lambda m: escaped.append(time.time()) if ":evade_" in m.planner_status else None)
         self.client.send_goal(move_base_goal(3.0, 6.0, math.pi))
         self.assertIsNotNone(self.cmd.wait(lambda m: m.linear.x > 0.05, timeout=20.0), "the robot never moved")
         time.sleep(6.0)
         self.client.cancel_goal()
         sub.unregister()
-        self.assertLessEqual(fastest[0], 0.25 + 1e-6, "cmd_vel %.3f m/s above the tuned limit" % fastest[0])
+        esc.unregister()
+        # A cycle publishes cmd_vel, then its stats: the escape's own command comes just
+        # before the stats that name it, the previous cycle's a control period (0.1 s) earlier.
+        first_escape = min(escaped, default=math.inf) - 0.05
+        planned = [v for t, v in sent if t < first_escape]
+        self.assertTrue(any(v > 0.05 for v in planned), "no plan drove before the first escape")
+        self.assertLessEqual(max(planned), 0.25 + 1e-6, "cmd_vel %.3f m/s above the tuned limit" % max(planned))
+        fastest = max(v for _, v in sent)
+        self.assertLessEqual(fastest, HUSKY_MAX_V + 1e-6, "cmd_vel %.3f m/s above the base's limit" % fastest)
         # people_speed above speed is refused: the answer carries the running values.
         got = client.update_configuration({"people_speed": 0.35})
         self.assertAlmostEqual(got["people_speed"], 0.1)

@@ -34,7 +34,7 @@ class MPCConfig:
     # m/s a track coasting unseen (behind the laser, shadowed) may have strayed from its
     # prediction per second since its last measurement and of the plan, in the safety check:
     # a walker that turns behind the robot (0: a coasting track trusted as measured); the
-    # tracker's own gate widens as fast
+    # tracker's own gate widens as fast. Tracks planned as standing are not grown
     unseen_growth: float = 0.5
     w_walker: float = 10.0  # weight on entering a walker's predicted disc (the model alone under-predicts fast walkers)
     walker_clearance: float = 0.9  # m centre to centre: the body's half-diagonal 0.6 + a walker's half-width 0.3

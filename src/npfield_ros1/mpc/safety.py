@@ -127,8 +127,11 @@ class SafetyCheck:
             r_robot = self.checker.radius
             # A coasting track's reach (O, M * N * S): where the walker may be by then, its
             # box grown by unseen_growth per second unseen (a walker that turned where the
-            # laser could not see it); 0 for tracks measured now.
-            grow = np.array([self.unseen_growth * o.unseen if o.unseen > 0 else 0.0 for o in obstacles.obstacles])
+            # laser could not see it); 0 for tracks measured now, and for standing ones (the
+            # planner's obstacles stand below still_speed): a person seen standing is
+            # judged to stay, seen or not.
+            grow = np.array([self.unseen_growth * o.unseen if o.unseen > 0 and o.speed > 0 else 0.0
+                             for o in obstacles.obstacles])
             reach = (grow[:, None] > 0) * (grow[:, None] + self.unseen_growth * t_dense[None, :])
             nearest = np.full(m, np.inf)
             np.minimum.at(nearest, rows, (cd + r_robot - reach).min(axis=0))  # (M,) a bound on each plan's nearest

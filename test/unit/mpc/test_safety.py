@@ -329,18 +329,20 @@ def test_a_track_lost_from_view_is_kept_clear_of_as_far_as_it_can_have_walked():
     wary = SafetyCheck(FOLDED, 0.5, 5, 0.0, 0.1, 2.5, unseen_growth=0.5)
     for chk in (trusting, wary):
         chk.prepare(grid, (3.0, 3.0))
-    # A standing walker whose track coasts behind the stopped robot, 1.15 m from its rear
-    # (body 0.5 m behind the centre, box 0.35 m): unseen for 1 s, it may be 0.5 m off its
-    # prediction now and 0.5 m farther each second of the plan.
-    lost = MovingObstacle(1.0, 3.0, 0.0, 0.0, 0.0, unseen=1.0)
+    # A walker whose track coasts behind the stopped robot, crossing at 0.3 m/s, 1.28 m from
+    # its rear (body 0.5 m behind the centre, the box 0.25 m across its path): unseen for
+    # 1 s, it may be 0.5 m off its prediction now and 0.5 m farther each second of the plan.
+    lost = MovingObstacle(0.97, 3.0, math.pi / 2, 0.0, 0.3, unseen=1.0)
     stopped = np.tile([3.0, 3.0, 0.0, 0.0], (11, 1))
     assert trusting.check(stopped, ObstacleSet([lost])).safe
     v = wary.check(stopped, ObstacleSet([lost]))
-    # reach 0.5 (1 + t) meets the 1.15 m less the 0.1 m margin at t = 1.1 s
-    assert not v.safe and v.first_obstacle == pytest.approx(1.1)
-    assert v.clearance == pytest.approx(1.15)  # the track as predicted: no reach
-    # The same walker measured now is trusted; driving away at 0.5 m/s keeps pace with the reach.
+    # reach 0.5 (1 + t) meets the 1.28 m less the 0.1 m margin at t = 1.36 s: the 1.4 s sample
+    assert not v.safe and v.first_obstacle == pytest.approx(1.4)
+    assert v.clearance == pytest.approx(1.28)  # the track as predicted: no reach
+    # The same walker measured now is trusted, and so is a person standing there, seen or
+    # not; driving away at 0.5 m/s keeps pace with the reach.
     assert wary.check(stopped, ObstacleSet([replace(lost, unseen=0.0)])).safe
+    assert wary.check(stopped, ObstacleSet([replace(lost, vy=0.0)])).safe
     away = stopped.copy()
     away[:, 0] += 0.5 * 0.5 * np.arange(11)
     assert wary.check(away, ObstacleSet([lost])).safe
