@@ -147,8 +147,6 @@ class SafetyCheck:
 
             d_dense = obstacles.footprint_distances(rob, t_dense, pairs(obstacles)).reshape(m, -1)  # (M, N * S)
             clearance = d_dense.min(axis=1)
-            if reach.any():
-                d_dense = distances(obstacles)
             if self.speed_margin > 0:
                 # A fast walker can turn or speed up before the next cycle sees it: its box
                 # grows with its speed (0.3 m/s: +8 cm a side; 1.2 m/s: +30 cm).
@@ -156,6 +154,8 @@ class SafetyCheck:
                                              width=o.width + 2 * self.speed_margin * o.speed)
                                      for o in obstacles.obstacles])
                 d_dense = distances(grown)
+            elif reach.any():
+                d_dense = distances(obstacles)
             hit = d_dense <= self.obstacle_margin
             first_obs = np.where(hit.any(axis=1), t_plan[np.argmax(hit, axis=1)], math.inf)
             d = d_dense.reshape(m, n, -1).min(axis=2)  # (M, N)
