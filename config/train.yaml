@@ -42,8 +42,16 @@ common:
 #    `stages: speed_unfrozen` from that (run from a copy of this file with these values under
 #    `speed`), planned 3000, resumed at 750 with --steps 1500 and
 #    stopped at 1250 for the session's end; then `--stage speed_unfrozen --init` that file
-#    with --steps 2000 (~22 min, one thread, niced). This ships as models/dynamic_mlp_speed.pt
-#    (not the default: slightly worse at 0.3 m/s than the pre-speed weights).
+#    with --steps 2000 (~22 min, one thread, niced), then again from that file with
+#    --steps 4000 (~45 min, niced beside benchmarks).
+# 4. DynamicMLP, the walker potential offsets grown onto step 3's file (--init it; the new
+#    weights start at zero): `stages: speed` with --steps 4000 (~20 min, one thread, the
+#    other core training the GPT), then `--stage speed_unfrozen --init` that file with
+#    --steps 3000 (~20 min). This ships as models/dynamic_mlp_speed.pt.
+#    GPT: `--stage speed --init models/gpt.pt` (step 1's GPT: the speed inputs and the
+#    potential offsets both start at zero), planned 1500, resumed with --steps 4000 and
+#    with --steps 7000 (~60 min, one thread, beside the DynamicMLP and benchmarks). This
+#    ships as models/gpt_speed.pt.
 static_mlp:
   steps: 4000
 dynamic_mlp:
@@ -57,6 +65,7 @@ dynamic_mlp:
       lambda_map: 0.0       # the encoders are fixed: nothing for the occupancy decoder to shape
       freeze: [map_enc, fp_enc, decoder]
       near_dynamic: 0.25    # the speed matters only near the walker's track
+      boosted: [heads.w_pot, heads.out_pot]  # the walker's potential offsets start at zero: 10 x lr
     speed_unfrozen:         # after `speed`: every weight free, so the encoders can carry the speed too
       init: ""              # required: --init the `speed` stage's checkpoint
       steps: 3000
@@ -64,6 +73,7 @@ dynamic_mlp:
       warmup: 50
       lambda_map: 1.0       # the encoders move again: keep the occupancy decoder's loss
       near_dynamic: 0.25
+      boosted: [heads.w_pot, heads.out_pot]
 gpt:
   steps: 10000              # a GPT step costs ~2x an MLP step on the CPU
   queries_per_frame: 32     # 21 tokens per query: keep a step at about 1000 queries on a CPU
@@ -72,8 +82,9 @@ gpt:
   stages:
     speed:
       init: ""
-      steps: 1000           # a GPT step costs ~2x a DynamicMLP step: both take about an hour side by side
-      lr: 0.0003
+      steps: 1500           # a GPT step costs ~2x a DynamicMLP step
+      lr: 0.0001            # 0.0003 moved the pre-speed weights enough to lose accuracy at 0.3 m/s
       warmup: 50
       lambda_map: 0.0
       freeze: [map_enc, fp_enc, decoder]
+      boosted: [fusion_speed, query_pot, out_pot]  # the speed inputs start at zero: 10 x lr

@@ -14,7 +14,7 @@ import numpy as np
 
 from npfield_ros1.bag.errors import BagError
 from npfield_ros1.costmap import CostmapError, CostmapTopicPair, planner_grid
-from npfield_ros1.geometry import MovingObstacle, transform_points
+from npfield_ros1.geometry import MovingObstacle
 from npfield_ros1.maps import GridMap, MapError
 
 PLANNER_RESOLUTION = 0.1  # m: the planners' grid (the models' cell)
@@ -185,13 +185,7 @@ def unseen_of(array_header, header) -> float:
 
 def in_frame(obstacles: List[MovingObstacle], pose) -> List[MovingObstacle]:
     """Obstacles given in a frame whose pose in the global frame is ``pose``."""
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    out = []
-    for o in obstacles:
-        gx, gy = transform_points(np.array([[o.x, o.y]]), pose)[0]
-        out.append(MovingObstacle(float(gx), float(gy), o.theta + pose[2], c * o.vx - s * o.vy, s * o.vx + c * o.vy,
-                                  o.length, o.width, o.id, o.unseen))
-    return out
+    return [o.transformed(pose) for o in obstacles]
 
 
 def scan_points(msg, sensor_pose) -> np.ndarray:

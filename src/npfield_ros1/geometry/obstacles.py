@@ -6,7 +6,7 @@ seconds from the obstacle's stamp.
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import List, Sequence
 
 import numpy as np
@@ -33,6 +33,20 @@ class MovingObstacle:
     @property
     def speed(self) -> float:
         return math.hypot(self.vx, self.vy)
+
+    def transformed(self, pose) -> "MovingObstacle":
+        """This obstacle, given in a frame whose pose in the target frame is ``pose`` (x, y,
+        yaw), in the target frame: position, heading and velocity rotated."""
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        gx, gy = transform_points(np.array([[self.x, self.y]]), pose)[0]
+        return replace(self, x=float(gx), y=float(gy), theta=self.theta + pose[2],
+                       vx=c * self.vx - s * self.vy, vy=s * self.vx + c * self.vy)
+
+    def moved_on(self, dt: float) -> "MovingObstacle":
+        """This obstacle ``dt`` seconds on: moved at its velocity, and a coasting track's
+        time since its last measurement aged (a measured one stays measured)."""
+        return replace(self, x=self.x + self.vx * dt, y=self.y + self.vy * dt,
+                       unseen=self.unseen + dt if self.unseen > 0 else 0.0)
 
     @property
     def radius(self) -> float:

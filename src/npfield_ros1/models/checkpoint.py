@@ -73,6 +73,8 @@ def legacy_config(v: str, conf: dict) -> dict:
         conf = dict(conf, encoder=dict(enc, sdf_input=False, probe_x=[0.0], probe_y=[0.0]))
     if v in ("dynamic_mlp", "gpt") and "speed_input" not in conf:
         conf = dict(conf, speed_input=False)  # written before speeds: every walker at 0.3 m/s
+    if v in ("dynamic_mlp", "gpt") and "speed_potentials" not in conf:
+        conf = dict(conf, speed_potentials=False)  # written before the walker's potential offsets
     return conf
 
 

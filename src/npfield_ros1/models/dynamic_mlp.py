@@ -16,9 +16,12 @@ import torch.nn as nn
 
 from npfield_ros1.models.base import PotentialModel, context_split, flat_modules, mlp
 from npfield_ros1.models.encoders import EncoderConfig, OccupancyDecoder
-from npfield_ros1.models.features import obstacle_features, obstacle_speed, pose_features, speed_offsets
+from npfield_ros1.models.features import (
+    WalkerBox, obstacle_features, obstacle_speed, pose_features, speed_offsets, speed_potentials,
+)
 from npfield_ros1.models.jacobians import (
     cat_duals, gelu_and_grad, pose_features_dual, probe_features_dual, sequential_dual, sigmoid_dual, speed_offsets_dual,
+    speed_potentials_dual,
 )
 
 SPEED_STEPS = (2, 5, 10)  # horizon steps whose speed offsets the trunk sees: early, middle, last
@@ -34,19 +37,33 @@ class DynamicMLPConfig:
     speed_input: bool = True  # the obstacle's speed is an input (checkpoints from before: False)
     speed_ref: float = 0.3  # m/s where the speed inputs vanish: the paper's walker, the old behaviour
     dt: float = 0.5  # s between horizon steps (the dataset's), for the speed offsets
+    # The walker's potential offsets (:func:`speed_potentials`) into every head and its
+    # output (checkpoints from before: False); they need the speed input.
+    speed_potentials: bool = True
+    walker: WalkerBox = field(default_factory=WalkerBox)  # the dataset's walker (training sets it from the dataset)
+
+    def __post_init__(self):
+        if self.speed_potentials and not self.speed_input:
+            raise ValueError("speed_potentials needs speed_input")
 
 
 class ParallelHeads(nn.Module):
     """H independent 2-layer MLPs evaluated as one GEMM; with ``speed`` each head also
-    reads one extra input (its step's speed offset) through zero-initialised weights."""
+    reads one extra input (its step's speed offset) through zero-initialised weights, with
+    ``potentials`` two more (its step's walker potential offsets) into its hidden layer and
+    straight into its logit."""
 
-    def __init__(self, n_in: int, hidden: int, horizon: int, speed: bool = False):
+    def __init__(self, n_in: int, hidden: int, horizon: int, speed: bool = False, potentials: bool = False):
         super().__init__()
         self.w1 = nn.Parameter(torch.randn(horizon, n_in, hidden) / n_in ** 0.5)
         self.b1 = nn.Parameter(torch.zeros(horizon, hidden))
         self.w2 = nn.Parameter(torch.randn(horizon, hidden) / hidden ** 0.5)
         self.b2 = nn.Parameter(torch.zeros(horizon))
         self.w_speed = nn.Parameter(torch.zeros(horizon, hidden)) if speed else None
+        self.w_pot = nn.Parameter(torch.zeros(horizon, 2, hidden)) if potentials else None
+        # Direct path: a logit offset of 1 x the logit(J) offset is the exact correction
+        # wherever the walker dominates the potential.
+        self.out_pot = nn.Parameter(torch.zeros(horizon, 2)) if potentials else None
 
     def _w1(self):
         """First layers of all heads side by side, (n_in, H * hidden): one GEMM instead of
@@ -54,41 +71,65 @@ class ParallelHeads(nn.Module):
         n_in, hidden = self.w1.shape[1], self.w1.shape[2]
         return self.w1.permute(1, 0, 2).reshape(n_in, -1), hidden
 
-    def _pre(self, x, extra):  # (..., n_in), (..., H) or None -> (..., H, hidden)
+    def _pre(self, x, extra, pot):  # (..., n_in), (..., H) or None, (..., H, 2) or None -> (..., H, hidden)
         w1, hidden = self._w1()
         z = (x @ w1).unflatten(-1, (-1, hidden)) + self.b1
-        return z if extra is None else z + extra[..., None] * self.w_speed
+        if extra is not None:
+            z = z + extra[..., None] * self.w_speed
+        if pot is not None:
+            z = z + torch.einsum("...hf,hfd->...hd", pot, self.w_pot)
+        return z
 
-    def forward(self, x, extra=None):  # (..., n_in) [, (..., H)] -> (..., H)
-        h = torch.nn.functional.gelu(self._pre(x, extra))  # (..., H, hidden)
-        return (h * self.w2).sum(-1) + self.b2
+    def _out(self, h, w2, pot):  # (..., H, hidden) -> (..., H) logits
+        y = (h * w2).sum(-1) + self.b2
+        return y if pot is None else y + (pot * self.out_pot).sum(-1)
 
-    def dual(self, v, t, extra=None):  # (B, Q, n_in), (B, Q, 3, n_in) [, dual (B, Q, H)] -> (B, Q, H), (B, Q, 3, H)
+    def forward(self, x, extra=None, pot=None):  # (..., n_in) [, (..., H), (..., H, 2)] -> (..., H)
+        h = torch.nn.functional.gelu(self._pre(x, extra, pot))  # (..., H, hidden)
+        return self._out(h, self.w2, pot)
+
+    def dual(self, v, t, extra=None, pot=None):
+        """(B, Q, n_in), (B, Q, 3, n_in) [, duals (B, Q, H) and (B, Q, H, 2)] -> (B, Q, H), (B, Q, 3, H)."""
         w1, hidden = self._w1()
-        h, dh = gelu_and_grad(self._pre(v, None if extra is None else extra[0]))  # (B, Q, H, hidden)
+        h, dh = gelu_and_grad(self._pre(v, None if extra is None else extra[0], None if pot is None else pot[0]))
         tz = (t @ w1).unflatten(-1, (-1, hidden))  # (B, Q, 3, H, hidden)
         if extra is not None:
             tz = tz + extra[1][..., None] * self.w_speed
+        if pot is not None:
+            tz = tz + torch.einsum("bqchf,hfd->bqchd", pot[1], self.w_pot)
         th = tz * dh.unsqueeze(2)
-        return (h * self.w2).sum(-1) + self.b2, (th * self.w2).sum(-1)
+        ty = (th * self.w2).sum(-1)
+        if pot is not None:
+            ty = ty + (pot[1] * self.out_pot).sum(-1)
+        return self._out(h, self.w2, None if pot is None else pot[0]), ty
 
     # Stage evaluation (an MPC stage reads pose k at step k only): row k of the input goes
     # through head k alone, 1/H of the work of every head on every row.
-    def _pre_diagonal(self, x, extra):  # (B, H, n_in), (B, H) or None -> (B, H, hidden)
+    def _pre_diagonal(self, x, extra, pot):  # (B, H, n_in), (B, H) or None, (B, H, 2) or None -> (B, H, hidden)
         z = (x.transpose(0, 1) @ self.w1).transpose(0, 1) + self.b1  # head k's first layer on row k
-        return z if extra is None else z + extra[..., None] * self.w_speed
+        if extra is not None:
+            z = z + extra[..., None] * self.w_speed
+        if pot is not None:
+            z = z + torch.einsum("bhf,hfd->bhd", pot, self.w_pot)
+        return z
 
-    def diagonal(self, x, extra=None):  # (B, H, n_in) [, (B, H)] -> (B, H)
-        h = torch.nn.functional.gelu(self._pre_diagonal(x, extra))
-        return (h * self.w2).sum(-1) + self.b2
+    def diagonal(self, x, extra=None, pot=None):  # (B, H, n_in) [, (B, H), (B, H, 2)] -> (B, H)
+        h = torch.nn.functional.gelu(self._pre_diagonal(x, extra, pot))
+        return self._out(h, self.w2, pot)
 
-    def diagonal_dual(self, v, t, extra=None):  # (B, H, n_in), (B, H, 3, n_in) [, dual (B, H), (B, H, 3)] -> (B, H), (B, H, 3)
-        h, dh = gelu_and_grad(self._pre_diagonal(v, None if extra is None else extra[0]))  # (B, H, hidden)
+    def diagonal_dual(self, v, t, extra=None, pot=None):
+        """(B, H, n_in), (B, H, 3, n_in) [, duals (B, H), (B, H, 3) and (B, H, 2), (B, H, 3, 2)] -> (B, H), (B, H, 3)."""
+        h, dh = gelu_and_grad(self._pre_diagonal(v, None if extra is None else extra[0], None if pot is None else pot[0]))
         tz = (t.transpose(0, 1) @ self.w1[:, None]).transpose(0, 1)  # (B, H, 3, hidden): head k's first layer on row k
         if extra is not None:
             tz = tz + extra[1][..., None] * self.w_speed[:, None, :]
+        if pot is not None:
+            tz = tz + torch.einsum("bhcf,hfd->bhcd", pot[1], self.w_pot)
         th = tz * dh.unsqueeze(2)
-        return (h * self.w2).sum(-1) + self.b2, (th * self.w2[:, None, :]).sum(-1)
+        ty = (th * self.w2[:, None, :]).sum(-1)
+        if pot is not None:
+            ty = ty + (pot[1] * self.out_pot[:, None, :]).sum(-1)
+        return self._out(h, self.w2, None if pot is None else pot[0]), ty
 
 
 class DynamicMLP(PotentialModel):
@@ -103,7 +144,7 @@ class DynamicMLP(PotentialModel):
         # + obstacle (4) + robot-minus-obstacle offset in the obstacle's frame and its length (3)
         n_in = e.map_embed + e.fp_embed + e.probe_width() + 4 + 4 * e.fourier + 4 + 3
         self.trunk = nn.Sequential(mlp([n_in] + [cfg.hidden] * cfg.layers), nn.GELU())
-        self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon, cfg.speed_input)
+        self.heads = ParallelHeads(cfg.hidden, cfg.head_hidden, cfg.horizon, cfg.speed_input, cfg.speed_potentials)
         if cfg.speed_input:
             # Rows: (v - v_ref), then the speed offsets at SPEED_STEPS; zero: the old model.
             self.speed_w = nn.Parameter(torch.zeros(1 + len(SPEED_STEPS), cfg.hidden))
@@ -162,28 +203,50 @@ class DynamicMLP(PotentialModel):
         v, t = sequential_dual(rest, v, t)
         return v, t, off
 
+    def _potential_args(self, poses, obstacle):
+        c = self.cfg
+        return poses, obstacle, self.probe_mat, self._times, c.speed_ref, c.walker, c.encoder.resolution, self.window
+
+    def _potentials(self, poses, obstacle):
+        """The walker's potential offsets (B, Q, H, 2) (:func:`speed_potentials`) or None."""
+        if not self.cfg.speed_potentials:
+            return None
+        return speed_potentials(*self._potential_args(poses, obstacle))[0]
+
+    def _potentials_dual(self, poses, obstacle):
+        """:meth:`_potentials` as a dual: (B, Q, H, 2), (B, Q, 3, H, 2), or None."""
+        if not self.cfg.speed_potentials:
+            return None
+        return speed_potentials_dual(*self._potential_args(poses, obstacle))
+
     def query(self, enc, poses, obstacle):
         """poses (B, Q, 3), obstacle (B, 3|4) state at k = 0 (x, y, heading[, speed]) ->
         (B, Q, H) potentials."""
         h, off = self._trunk(enc, poses, obstacle)
-        return torch.sigmoid(self.heads(h, off))  # (B, Q, H)
+        return torch.sigmoid(self.heads(h, off, self._potentials(poses, obstacle)))  # (B, Q, H)
 
     def query_jacobian(self, enc, poses, obstacle):
         """:meth:`query` and its exact Jacobian by forward mode: (B, Q, H), (B, Q, H, 3)."""
         v, t, off = self._trunk_dual(enc, poses, obstacle)
-        return sigmoid_dual(*self.heads.dual(v, t, extra=off))
+        return sigmoid_dual(*self.heads.dual(v, t, extra=off, pot=self._potentials_dual(poses, obstacle)))
 
     def query_stage(self, enc, poses, obstacle):
         """poses (B, H, 3), pose k at step k -> (B, H): the diagonal of :meth:`query`."""
         h, off = self._trunk(enc, poses, obstacle)
-        return torch.sigmoid(self.heads.diagonal(h, None if off is None else torch.diagonal(off, dim1=1, dim2=2)))
+        pot = self._potentials(poses, obstacle)  # (B, H, H, 2): row k's step k is the diagonal
+        return torch.sigmoid(self.heads.diagonal(h, None if off is None else torch.diagonal(off, dim1=1, dim2=2),
+                                                 None if pot is None else torch.diagonal(pot, dim1=1, dim2=2).transpose(1, 2)))
 
     def query_stage_jacobian(self, enc, poses, obstacle):
         """:meth:`query_stage` and its Jacobian: (B, H), (B, H, 3)."""
         v, t, off = self._trunk_dual(enc, poses, obstacle)
         if off is not None:  # step k's offset of pose k: (B, H) and its tangent (B, H, 3)
             off = (torch.diagonal(off[0], dim1=1, dim2=2), torch.diagonal(off[1], dim1=1, dim2=3).transpose(1, 2))
-        y, ty = self.heads.diagonal_dual(v, t, extra=off)  # (B, H), (B, H, 3) logits
+        pot = self._potentials_dual(poses, obstacle)
+        if pot is not None:  # step k's potential offsets of pose k: (B, H, 2) and (B, H, 3, 2)
+            pot = (torch.diagonal(pot[0], dim1=1, dim2=2).transpose(1, 2),
+                   torch.diagonal(pot[1], dim1=1, dim2=3).permute(0, 3, 1, 2))
+        y, ty = self.heads.diagonal_dual(v, t, extra=off, pot=pot)  # (B, H), (B, H, 3) logits
         y, jac = sigmoid_dual(y[..., None], ty[..., None])  # as one output per row: (B, H, 1), (B, H, 1, 3)
         return y[..., 0], jac[..., 0, :]
 

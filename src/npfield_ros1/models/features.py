@@ -7,6 +7,8 @@ state is (x, y, heading[, speed m/s]).
 """
 
 import math
+from dataclasses import dataclass
+from typing import Tuple
 
 import torch
 import torch.nn.functional as F
@@ -69,6 +71,93 @@ def speed_offsets(poses: torch.Tensor, obstacle: torch.Tensor, times, v_ref: flo
     r_v = torch.sqrt((d_v ** 2).sum(-1) + 1e-6)
     r_ref = torch.sqrt((d_ref ** 2).sum(-1) + 1e-6)
     return r_v - r_ref, (d_v, r_v, d_ref, r_ref)
+
+
+ABSENT_J = 1e-3  # the J whose logit stands for a walker out of the window (a finite feature)
+
+
+@dataclass
+class WalkerBox:
+    """The walker as the dataset labels it, for :func:`speed_potentials`."""
+    half: Tuple[float, float] = (0.35, 0.25)  # m, half length (along its heading) and width: the dataset's 0.7 x 0.5 m box
+    w: Tuple[float, float] = (1.0 / math.pi, 0.5)  # w1, w2 of the dataset's J(s)
+    soft_min: float = 0.05  # m, temperature of the soft minimum over the probes: smooth, within a few cm of the minimum
+
+    def __post_init__(self):
+        if len(self.half) != 2 or min(self.half) <= 0 or len(self.w) != 2 or self.soft_min <= 0:
+            raise ValueError("walker: half needs two positive half-sizes, w two weights, soft_min must be positive")
+
+
+def walker_distances(points: torch.Tensor, obstacle: torch.Tensor, times, speed: torch.Tensor, half_size,
+                     window_m: float):
+    """Signed distance from each footprint probe to the walker's box at each time, as the
+    dataset rasterises it: a ``2 * half_size`` rectangle along its heading, the part of it
+    inside the window only. (..., B, Q, K, T) [m], whether any of the walker is in the
+    window (..., B, 1, 1, T), and what the forward-mode Jacobian needs (the probes' offsets
+    in the walker's frame (..., B, Q, K, T, 2), their excess over the half-size, the
+    outside distance).
+
+    The part in the window is the box cut along its heading where its centre line leaves
+    the window: a walker leaves it front or back first, and a fast one leaves it within
+    the horizon (the error this cut removes is most of a speed-blind model's error there).
+    points (B, Q, K, 2) sub-map frame; obstacle (B, 3|4) at t = 0; speed (..., B, 1, 1, 1) m/s.
+    """
+    t = torch.as_tensor(times, dtype=points.dtype, device=points.device)  # (T,)
+    th = obstacle[:, 2]
+    c, s = torch.cos(th)[:, None, None, None], torch.sin(th)[:, None, None, None]  # (B, 1, 1, 1)
+    travel = speed * t  # (..., B, 1, 1, T) along the heading
+    # Liang-Barsky: the interval of the centre line (offsets from the centre along the
+    # heading) whose points lie in the window, cut to the box's own length.
+    lo, hi = torch.full_like(travel, -half_size[0]), torch.full_like(travel, half_size[0])
+    for centre0, u in ((obstacle[:, 0], c), (obstacle[:, 1], s)):
+        centre = centre0[:, None, None, None] + travel * u
+        u = torch.where(u.abs() < 1e-6, torch.full_like(u, 1e-6), u)
+        a, b = -centre / u, (window_m - centre) / u
+        lo, hi = torch.maximum(lo, torch.minimum(a, b)), torch.minimum(hi, torch.maximum(a, b))
+    present = hi > lo
+    rel = points[..., None, :] - obstacle[:, None, None, None, :2]  # (B, Q, K, 1, 2)
+    along = c * rel[..., 0] + s * rel[..., 1] - travel - 0.5 * (lo + hi)  # (..., B, Q, K, T): from the cut box's centre
+    across = (-s * rel[..., 0] + c * rel[..., 1]).expand_as(along)
+    q = torch.stack([along, across], -1)  # (..., B, Q, K, T, 2)
+    half = torch.stack([(0.5 * (hi - lo)).clamp(min=0.0).expand_as(along), torch.full_like(along, half_size[1])], -1)
+    excess = q.abs() - half
+    outside = torch.sqrt(excess.clamp(min=0.0).square().sum(-1) + 1e-8)
+    return outside + excess.max(-1).values.clamp(max=0.0), present, (q, excess, outside)
+
+
+def footprint_walker_distance(dist: torch.Tensor, tau: float):
+    """Soft minimum over the probes (..., K, T) -> (..., T) and its weights (..., K, T):
+    the footprint's distance to the walker, smooth so that its Jacobian is continuous."""
+    return -tau * torch.logsumexp(-dist / tau, dim=-2), torch.softmax(-dist / tau, dim=-2)
+
+
+def walker_potential(dist: torch.Tensor, resolution: float, w1: float, w2: float):
+    """The reference potential of a footprint ``dist`` metres from the walker, J(s) =
+    w1 (pi/2 + arctan(w2 - w2 s)) with s in cells (:func:`npfield_ros1.potential.cell_potential`)."""
+    return w1 * (0.5 * math.pi + torch.atan(w2 - w2 * dist / resolution))
+
+
+def speed_potentials(poses: torch.Tensor, obstacle: torch.Tensor, probe_mat: torch.Tensor, times, v_ref: float,
+                     walker: WalkerBox, resolution: float, window_m: float):
+    """What the walker alone would add to the potential where it really is at each time,
+    against where it would be at the reference speed: (B, Q, T, 2), the differences of
+    J and of logit(J) (:func:`walker_potential` of the footprint's soft distance to the
+    walker's box in the window; J = 0 once it has left, logit(J) then that of J = 0.001).
+    Zero at v = v_ref whatever the weights, like :func:`speed_offsets`;
+    unlike the distance offset it has the potential's own shape, so a model reads a walker
+    metres from where the reference speed puts it without learning that shape again.
+    Also returns the parts the forward-mode Jacobian needs, both speeds stacked first.
+    """
+    pts = probe_points(poses, probe_mat)  # (B, Q, K, 2)
+    v = obstacle_speed(obstacle, v_ref)[:, :, None, None]  # (B, 1, 1, 1)
+    speeds = torch.stack([v, torch.full_like(v, v_ref)])  # (2, B, 1, 1, 1): both speeds in one pass
+    raw, present, aux = walker_distances(pts, obstacle, times, speeds, walker.half, window_m)  # (2, B, Q, K, T)
+    d, w = footprint_walker_distance(raw, walker.soft_min)  # (2, B, Q, T)
+    present = present[..., 0, :]  # (2, B, 1, T)
+    j = torch.where(present, walker_potential(d, resolution, *walker.w), torch.zeros_like(d))
+    jl = j.clamp(min=ABSENT_J)
+    val = torch.stack([j, torch.log(jl) - torch.log1p(-jl)], -1)  # (2, B, Q, T, 2)
+    return val[0] - val[1], (aux, d, w, j, present)
 
 
 def sample_local(fmap: torch.Tensor, xy: torch.Tensor, window_m: float) -> torch.Tensor:

@@ -14,6 +14,10 @@ and the speed offsets of every step (:func:`speed_offsets`), through a zero-init
 layer added to the fusion MLP's first. Not as a twelfth context token: every later token's
 attention would then see one more key, so the reference-speed behaviour of a grown
 checkpoint would not be kept exactly, and each query would cost one more token.
+
+Walker potential offsets (``speed_potentials``, :func:`speed_potentials`): step k's two
+offsets enter query token k (a zero-initialised linear map added to its learned vector)
+and, through zero-initialised gains, its logit directly, as in DynamicMLP's heads.
 """
 
 import math
@@ -25,8 +29,10 @@ import torch.nn.functional as F
 
 from npfield_ros1.models.base import PotentialModel
 from npfield_ros1.models.encoders import EncoderConfig, OccupancyDecoder
-from npfield_ros1.models.features import obstacle_features, obstacle_speed, speed_offsets
-from npfield_ros1.models.jacobians import probe_features_dual, sequential_dual, sigmoid_dual, speed_offsets_dual
+from npfield_ros1.models.features import WalkerBox, obstacle_features, obstacle_speed, speed_offsets, speed_potentials
+from npfield_ros1.models.jacobians import (
+    probe_features_dual, sequential_dual, sigmoid_dual, speed_offsets_dual, speed_potentials_dual,
+)
 
 N_CONTEXT = 11
 
@@ -42,6 +48,14 @@ class GPTConfig:
     speed_input: bool = True  # the obstacle's speed is an input (checkpoints from before: False)
     speed_ref: float = 0.3  # m/s where the speed inputs vanish: the paper's walker, the old behaviour
     dt: float = 0.5  # s between horizon steps (the dataset's), for the speed offsets
+    # The walker's potential offsets into the query tokens and logits (checkpoints from
+    # before: False); they need the speed input.
+    speed_potentials: bool = True
+    walker: WalkerBox = field(default_factory=WalkerBox)  # the dataset's walker (training sets it from the dataset)
+
+    def __post_init__(self):
+        if self.speed_potentials and not self.speed_input:
+            raise ValueError("speed_potentials needs speed_input")
 
 
 class Block(nn.Module):
@@ -141,6 +155,10 @@ class GPT(PotentialModel):
             self.fusion_speed = nn.Linear(1 + cfg.horizon, d, bias=False)
             nn.init.zeros_(self.fusion_speed.weight)
         self._times = [cfg.dt * (k + 1) for k in range(cfg.horizon)]
+        if cfg.speed_potentials:  # step k's potential offsets into query token k, and into its logit
+            self.query_pot = nn.Linear(2, d, bias=False)
+            nn.init.zeros_(self.query_pot.weight)
+            self.out_pot = nn.Parameter(torch.zeros(cfg.horizon, 2))
         self.queries = nn.Parameter(torch.randn(cfg.horizon, d) * 0.02)
         self.pos = nn.Parameter(torch.randn(N_CONTEXT + cfg.horizon, d) * 0.02)
         self.blocks = nn.ModuleList([Block(d, cfg.n_head, cfg.dropout) for _ in range(cfg.n_layer)])
@@ -155,8 +173,17 @@ class GPT(PotentialModel):
             feats += [torch.sin(v * math.pi * 2 ** k), torch.cos(v * math.pi * 2 ** k)]
         return torch.cat(feats, -1)
 
-    def _sequence(self, enc, poses, obstacle):
-        """poses (B, Q, 3), obstacle (B, 3|4) at k = 0 -> the input sequences (B * Q, 11 + H, d)."""
+    def _potentials(self, poses, obstacle):
+        """The walker's potential offsets (B, Q, H, 2) (:func:`speed_potentials`) or None."""
+        if not self.cfg.speed_potentials:
+            return None
+        c = self.cfg
+        return speed_potentials(poses, obstacle, self.probe_mat, self._times, c.speed_ref, c.walker, c.encoder.resolution,
+                                self.window)[0]
+
+    def _sequence(self, enc, poses, obstacle, pot=None):
+        """poses (B, Q, 3), obstacle (B, 3|4) at k = 0 [, potential offsets (B, Q, H, 2)] ->
+        the input sequences (B * Q, 11 + H, d)."""
         b, q, _ = poses.shape
         scale = 2.0 / self.window
         ob = obstacle_features(obstacle[:, :3], self.window)[:, None, :].expand(b, q, 4)  # (B, Q, 4)
@@ -176,29 +203,37 @@ class GPT(PotentialModel):
         tokens.append(self.fusion[2](self.fusion[1](z)))  # (11)
         ctx = torch.stack(tokens, dim=2)  # (B, Q, 11, d)
         qv = self.queries[None, None].expand(b, q, -1, -1)  # (B, Q, H, d)
+        if pot is not None:
+            qv = qv + self.query_pot(pot)
         h = torch.cat([ctx, qv], dim=2) + self.pos  # (B, Q, 11 + H, d)
         return h.reshape(b * q, h.shape[2], -1)
 
     def query(self, enc, poses, obstacle):
         """poses (B, Q, 3), obstacle (B, 3) at k = 0 -> (B, Q, H) potentials."""
         b, q, _ = poses.shape
-        h = self._sequence(enc, poses, obstacle)  # (B * Q, T, d)
+        pot = self._potentials(poses, obstacle)
+        h = self._sequence(enc, poses, obstacle, pot)  # (B * Q, T, d)
         for blk in self.blocks:
             h = blk(h)
         h = self.ln_f(h)
         self._last_ctx = h[:, N_CONTEXT - 1].reshape(b, q, -1)  # hidden at the last context token
-        return torch.sigmoid(self.head(h[:, N_CONTEXT:]).reshape(b, q, -1))  # (B, Q, H)
+        logit = self.head(h[:, N_CONTEXT:]).reshape(b, q, -1)  # (B, Q, H)
+        return torch.sigmoid(logit if pot is None else logit + (pot * self.out_pot).sum(-1))
 
     def query_stage(self, enc, poses, obstacle):
         """poses (B, H, 3), pose k at step k -> (B, H): the diagonal of :meth:`query`, with
         the last block evaluated at the one query row read (step k of pose k)."""
         b, n, _ = poses.shape
-        h = self._sequence(enc, poses, obstacle)  # (B * H, T, d)
+        pot = self._potentials(poses, obstacle)  # (B, H, H, 2)
+        h = self._sequence(enc, poses, obstacle, pot)  # (B * H, T, d)
         for blk in self.blocks[:-1]:
             h = blk(h)
         rows = N_CONTEXT + torch.arange(n, device=h.device).repeat(b)  # (B * H,)
         h = self.ln_f(self.blocks[-1].forward_at(h, rows))  # (B * H, d)
-        return torch.sigmoid(self.head(h)).reshape(b, n)
+        logit = self.head(h).reshape(b, n)
+        if pot is not None:  # step k's offsets of pose k
+            logit = logit + (torch.diagonal(pot, dim1=1, dim2=2).transpose(1, 2) * self.out_pot).sum(-1)
+        return torch.sigmoid(logit)
 
     def _speed_inputs(self, poses, obstacle, dual: bool = False):
         """The fusion token's speed inputs (B, Q, 1 + H): (v - v_ref), then the speed offsets
@@ -254,15 +289,23 @@ class GPT(PotentialModel):
             zv, zt = zv + self.fusion_speed(sv), zt + st @ self.fusion_speed.weight.T
         tokens.append(sequential_dual(self.fusion[1:], zv, zt))
         n_q = self.cfg.horizon
-        hv = torch.cat([torch.stack([tv for tv, _ in tokens], 2),
-                        self.queries[None, None].expand(b, q, n_q, d)], 2) + self.pos  # (B, Q, T, d)
-        ht = torch.cat([torch.stack([tt for _, tt in tokens], 3), hv.new_zeros(b, q, 3, n_q, d)], 3)  # (B, Q, 3, T, d)
+        qv, qt = self.queries[None, None].expand(b, q, n_q, d), x.new_zeros(b, q, 3, n_q, d)
+        pot = None
+        if self.cfg.speed_potentials:
+            c = self.cfg
+            pot = speed_potentials_dual(poses, obstacle, self.probe_mat, self._times, c.speed_ref, c.walker,
+                                        c.encoder.resolution, self.window)  # (B, Q, H, 2), (B, Q, 3, H, 2)
+            qv, qt = qv + self.query_pot(pot[0]), pot[1] @ self.query_pot.weight.T
+        hv = torch.cat([torch.stack([tv for tv, _ in tokens], 2), qv], 2) + self.pos  # (B, Q, T, d)
+        ht = torch.cat([torch.stack([tt for _, tt in tokens], 3), qt], 3)  # (B, Q, 3, T, d)
         hv, ht = hv.reshape(b * q, -1, d), ht.reshape(b * q, 3, -1, d)
         for blk in self.blocks:
             hv, ht = _block_dual(blk, hv, ht)
         hv, ht = layernorm_dual(self.ln_f, hv, ht)
         logit = self.head(hv[:, N_CONTEXT:])[..., 0].reshape(b, q, n_q)  # (B, Q, H)
         t_logit = (ht[:, :, N_CONTEXT:] @ self.head.weight.T)[..., 0].reshape(b, q, 3, n_q)
+        if pot is not None:
+            logit, t_logit = logit + (pot[0] * self.out_pot).sum(-1), t_logit + (pot[1] * self.out_pot).sum(-1)
         return sigmoid_dual(logit, t_logit)
 
     def aux_logits(self, enc):

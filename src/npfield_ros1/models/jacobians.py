@@ -10,7 +10,9 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from npfield_ros1.models.features import fourier_angles, pose_basis, pose_features, speed_offsets
+from npfield_ros1.models.features import (
+    ABSENT_J, fourier_angles, pose_basis, pose_features, speed_offsets, speed_potentials,
+)
 
 
 # -- Forward-mode Jacobians -------------------------------------------------------------
@@ -103,6 +105,33 @@ def speed_offsets_dual(poses: torch.Tensor, obstacle: torch.Tensor, times, v_ref
     g = d_v / r_v[..., None] - d_ref / r_ref[..., None]  # (B, Q, T, 2): d/dx, d/dy
     g = g.transpose(-1, -2)  # (B, Q, 2, T)
     return val, torch.cat([g, torch.zeros_like(g[..., :1, :])], -2)
+
+
+def speed_potentials_dual(poses: torch.Tensor, obstacle: torch.Tensor, probe_mat: torch.Tensor, times, v_ref: float,
+                          walker, resolution: float, window_m: float):
+    """:func:`npfield_ros1.models.features.speed_potentials` as a dual: (B, Q, T, 2), (B, Q, 3, T, 2);
+    the cut of the walker's box at the window does not depend on the pose."""
+    val, ((q, excess, outside), d, w, j, present) = speed_potentials(
+        poses, obstacle, probe_mat, times, v_ref, walker, resolution, window_m)  # both speeds stacked first
+    w1, w2 = walker.w
+    basis = pose_basis(poses)  # (B, Q, 4)
+    d_pts = (torch.cat([-basis[..., 3:4], basis[..., 2:3]], -1) @ probe_mat[2:]).unflatten(-1, (-1, 2))  # d(probe)/dtheta (B, Q, K, 2)
+    th = obstacle[:, 2]
+    c, s = torch.cos(th)[:, None, None, None], torch.sin(th)[:, None, None, None]  # (B, 1, 1, 1)
+    # The box distance's gradient in the walker's frame: outside, towards the nearest point;
+    # inside, along the axis whose face is nearest.
+    inside = (excess.max(-1, keepdim=True).values < 0).to(q.dtype)
+    nearest = torch.nn.functional.one_hot(excess.argmax(-1), 2).to(q.dtype)
+    g = torch.sign(q) * (excess.clamp(min=0.0) / outside[..., None] + inside * nearest)  # (2, B, Q, K, T, 2)
+    gx = c * g[..., 0] - s * g[..., 1]  # (2, B, Q, K, T): d/d(probe x), sub-map frame
+    gy = s * g[..., 0] + c * g[..., 1]
+    gth = gx * d_pts[..., 0:1] + gy * d_pts[..., 1:2]
+    dd = torch.stack([(w * gx).sum(-2), (w * gy).sum(-2), (w * gth).sum(-2)], -2)  # (2, B, Q, 3, T)
+    u = w2 - w2 * d / resolution
+    dj = torch.where(present, -w1 * w2 / resolution / (1.0 + u * u), torch.zeros_like(u))  # (2, B, Q, T)
+    dlogit = torch.where(j > ABSENT_J, dj * (1.0 / j + 1.0 / (1.0 - j)), torch.zeros_like(dj))
+    tan = torch.stack([dj.unsqueeze(-2) * dd, dlogit.unsqueeze(-2) * dd], -1)  # (2, B, Q, 3, T, 2)
+    return val, tan[0] - tan[1]
 
 
 def cat_duals(duals):

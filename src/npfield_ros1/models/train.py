@@ -19,6 +19,7 @@ from npfield_ros1.models.checkpoint import dataset_summary, legacy_config, read_
 from npfield_ros1.models.checkpoint import history as history_of
 from npfield_ros1.models.data import BatchSampler
 from npfield_ros1.models.errors import ModelError
+from npfield_ros1.models.features import WalkerBox
 
 
 @dataclass
@@ -43,6 +44,10 @@ class TrainConfig:
     # parameters it lacks (a newer input's) keep their initialisation. "" = from scratch.
     init: str = ""
     freeze: List[str] = field(default_factory=list)  # parameter-name prefixes kept fixed (e.g. map_enc)
+    # Parameter-name prefixes trained at ``boost`` x lr: zero-initialised new inputs, which
+    # Adam moves about lr per step, would otherwise need thousands of steps to reach O(1).
+    boosted: List[str] = field(default_factory=list)
+    boost: float = 10.0
 
     def __post_init__(self):
         if min(self.steps, self.batch_frames, self.queries_per_frame, self.val_every, self.val_frames, self.threads) < 1:
@@ -51,6 +56,8 @@ class TrainConfig:
             raise ConfigError("train.lr must be positive")
         if not 0.0 <= self.near_dynamic <= 1.0:
             raise ConfigError("train.near_dynamic must lie in [0, 1]")
+        if not self.boost > 0:
+            raise ConfigError("train.boost must be positive")
 
 
 def load_train_config(path, variant: str, stage: str = None):
@@ -128,6 +135,10 @@ def train(variant: str, data_dir, out, cfg: TrainConfig, model_overrides=None, d
     mcfg.horizon = ds.config["obstacle"]["horizon"]
     if hasattr(mcfg, "dt"):
         mcfg.dt = float(ds.config["obstacle"]["dt"])
+    if hasattr(mcfg, "walker"):  # the walker box and J(s) the dataset's labels were made with
+        ob, pot = ds.config["obstacle"], ds.config["potential"]
+        mcfg.walker = WalkerBox((0.5 * float(ob["length"]), 0.5 * float(ob["width"])), (float(pot["w1"]), float(pot["w2"])),
+                                mcfg.walker.soft_min)
     model = build_model(variant, mcfg).to(device)
     step0, history, runs = 0, [], []
     out = Path(out)
@@ -137,8 +148,12 @@ def train(variant: str, data_dir, out, cfg: TrainConfig, model_overrides=None, d
     for name, p in model.named_parameters():
         if any(name.startswith(f) for f in cfg.freeze):
             p.requires_grad_(False)
-    opt = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=cfg.lr,
-                            weight_decay=cfg.weight_decay)
+    free = [(n, p) for n, p in model.named_parameters() if p.requires_grad]
+    fast = [p for n, p in free if any(n.startswith(b) for b in cfg.boosted)]
+    groups = [{"params": [p for n, p in free if not any(n.startswith(b) for b in cfg.boosted)], "scale": 1.0}]
+    if fast:  # a group of its own (the same on resume: the prefixes are in the config)
+        groups.append({"params": fast, "scale": cfg.boost})
+    opt = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
     if resuming:
         blob = read_checkpoint(out)
         if blob.get("variant") != variant or "train_state" not in blob:
@@ -165,7 +180,7 @@ def train(variant: str, data_dir, out, cfg: TrainConfig, model_overrides=None, d
     metrics = {}
     for step in bar:
         for g in opt.param_groups:
-            g["lr"] = _lr(step, cfg)
+            g["lr"] = _lr(step, cfg) * g.get("scale", 1.0)  # optimizer states saved before boosts have none
         model.train()
         batch = _to(sampler.sample(cfg.batch_frames, cfg.queries_per_frame), device)
         loss, l_pot, l_map, _ = _loss(model, batch, cfg, amp)
@@ -212,7 +227,7 @@ def _init_from(model, path, variant: str, log) -> list:
         missing, unexpected = model.load_state_dict(blob["state_dict"], strict=False)
     except RuntimeError as exc:  # shapes differ: another width or encoder
         raise ModelError("%s: weights do not fit the %s architecture: %s" % (path, variant, str(exc).splitlines()[-1].strip())) from None
-    new_inputs = ("speed_w", "heads.w_speed", "fusion_speed.")
+    new_inputs = ("speed_w", "heads.w_speed", "heads.w_pot", "heads.out_pot", "fusion_speed.", "query_pot.", "out_pot")
     bad = [k for k in missing if not k.startswith(new_inputs)] + list(unexpected)
     if bad:
         raise ModelError("%s: weights do not fit the %s architecture (%s)" % (path, variant, ", ".join(bad[:4])))

@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from npfield_ros1.models.dynamic_mlp import SPEED_STEPS, DynamicMLP
-from npfield_ros1.models.features import obstacle_features, obstacle_speed
+from npfield_ros1.models.features import ABSENT_J, obstacle_features, obstacle_speed
 from npfield_ros1.mpc.errors import MPCError
 
 
@@ -53,10 +53,11 @@ def export_dynamic_mlp(model: DynamicMLP) -> ca.Function:
     def pixel(v, n):  # grid_sample(align_corners=False, padding=border): index = v / W * n - 0.5, clamped
         return ca.fmin(ca.fmax(v / window * n - 0.5, 0), n - 1)
 
-    probes = []
+    probes, points = [], []
     for ox, oy in model.probes.double().numpy():
         px = x + ca.cos(th) * ox - ca.sin(th) * oy
         py = y + ca.sin(th) * ox + ca.cos(th) * oy
+        points.append((px, py))
         probes.append(lut(ca.vertcat(pixel(px, s), pixel(py, s)), fmap))  # (C,)
         if e.sdf_input:
             probes.append(lut_sdf(ca.vertcat(pixel(px, side), pixel(py, side)), sdf))  # (1,)
@@ -86,13 +87,52 @@ def export_dynamic_mlp(model: DynamicMLP) -> ca.Function:
     for lin in layers:
         h = _gelu(ca.mtimes(_dm(lin.weight), h) + _dm(lin.bias))
     heads = model.heads
+    pots = _speed_potentials(model, points, obs) if model.cfg.speed_potentials else None
     outs = []
     for k in range(model.cfg.horizon):
         zk = ca.mtimes(_dm(heads.w1[k].T), h) + _dm(heads.b1[k])
-        hk = _gelu(zk + off[k] * _dm(heads.w_speed[k]) if speed else zk)
-        outs.append(1.0 / (1.0 + ca.exp(-(ca.dot(_dm(heads.w2[k]), hk) + float(heads.b2[k])))))
+        if speed:
+            zk = zk + off[k] * _dm(heads.w_speed[k])
+        if pots is not None:
+            zk = zk + ca.mtimes(_dm(heads.w_pot[k].T), pots[k])
+        logit = ca.dot(_dm(heads.w2[k]), _gelu(zk)) + float(heads.b2[k])
+        if pots is not None:
+            logit = logit + ca.dot(_dm(heads.out_pot[k]), pots[k])
+        outs.append(1.0 / (1.0 + ca.exp(-logit)))
     return ca.Function("npfield_dynamic_mlp", [pose, ctx, fmap, sdf, obs], [ca.vertcat(*outs)],
                        ["pose", "ctx", "fmap", "sdf", "obstacle"], ["J"])
+
+
+def _speed_potentials(model: DynamicMLP, points, obs):
+    """features.speed_potentials of steps 1..H for the probe positions ``points``: (2,) each."""
+    c = model.cfg
+    hx, hy = c.walker.half
+    w1, w2 = c.walker.w
+    tau = c.walker.soft_min
+    window = c.encoder.submap_size * c.encoder.resolution
+    co, so = ca.cos(obs[2]), ca.sin(obs[2])
+
+    def potential(speed, t):  # J and logit(J) of the footprint's soft distance to the walker's box in the window
+        travel = speed * t
+        lo, hi = -hx, hx  # features.walker_distances: the centre line's interval in the window
+        for centre, u in ((obs[0] + travel * co, co), (obs[1] + travel * so, so)):
+            u = ca.if_else(ca.fabs(u) < 1e-6, 1e-6, u)
+            a, b = -centre / u, (window - centre) / u
+            lo, hi = ca.fmax(lo, ca.fmin(a, b)), ca.fmin(hi, ca.fmax(a, b))
+        mid, half = 0.5 * (lo + hi), ca.fmax(0.5 * (hi - lo), 0)
+        dists = []
+        for px, py in points:
+            along = co * (px - obs[0]) + so * (py - obs[1]) - travel - mid
+            across = -so * (px - obs[0]) + co * (py - obs[1])
+            ex, ey = ca.fabs(along) - half, ca.fabs(across) - hy
+            outside = ca.sqrt(ca.fmax(ex, 0) ** 2 + ca.fmax(ey, 0) ** 2 + 1e-8)
+            dists.append(outside + ca.fmin(ca.fmax(ex, ey), 0))
+        d = -tau * ca.logsumexp(ca.vertcat(*dists) / -tau)
+        j = ca.if_else(hi > lo, w1 * (0.5 * math.pi + ca.atan(w2 - w2 * d / c.encoder.resolution)), 0)
+        jl = ca.fmax(j, ABSENT_J)
+        return ca.vertcat(j, ca.log(jl) - ca.log1p(-jl))
+
+    return [potential(obs[3], c.dt * (k + 1)) - potential(c.speed_ref, c.dt * (k + 1)) for k in range(c.horizon)]
 
 
 def replan_inputs(model: DynamicMLP, enc: dict, obstacle) -> tuple:

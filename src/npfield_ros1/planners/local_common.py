@@ -89,8 +89,7 @@ def delayed(state: RobotState, world: World):
     if not (d > 0.0 and math.isfinite(d)):
         return state, world
     x, y, th, _ = exact_step(state.as_array(), (0.0, state.w), d)  # the arc at constant (v, omega)
-    moved = ObstacleSet([replace(o, x=o.x + o.vx * d, y=o.y + o.vy * d, unseen=o.unseen + d if o.unseen > 0 else 0.0)
-                         for o in world.obstacles.obstacles])
+    moved = ObstacleSet([o.moved_on(d) for o in world.obstacles.obstacles])
     return (RobotState(float(x), float(y), math.atan2(math.sin(th), math.cos(th)), state.v, state.w),
             replace(world, obstacles=moved, t=world.t + d, delay=0.0))
 

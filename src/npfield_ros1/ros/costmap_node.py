@@ -14,7 +14,6 @@ Out: ``~costmap`` (nav_msgs/OccupancyGrid, costmap_2d's translated costs),
 Service: ``~clear_costmap`` (std_srvs/Empty) forgets the observations.
 """
 
-import math
 import threading
 
 import cv2
@@ -33,7 +32,7 @@ from npfield_ros1.costmap import CostmapError, LayeredCostmap
 from npfield_ros1.costmap.layers.dynamic import DynamicObstacleLayer
 from npfield_ros1.costmap.layers.obstacle import ObstacleLayer
 from npfield_ros1.costmap.layers.static import StaticLayer
-from npfield_ros1.geometry import MovingObstacle, transform_points
+from npfield_ros1.geometry import transform_points
 from npfield_ros1.maps import MapError
 from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import grid_from_msg, obstacle_from_msg, pose_from_transform, scan_from_msg
@@ -162,15 +161,12 @@ class CostmapNode:
             if msg.obstacles and not msg.header.frame_id:
                 raise RosInterfaceError("%s: empty header.frame_id" % layer.cfg.topic)
             pose, _ = self._lookup(msg.header.frame_id, msg.header.stamp) if msg.obstacles else ((0, 0, 0), 0)
-            c, s = math.cos(pose[2]), math.sin(pose[2])
             obs = []
             for m in msg.obstacles:
                 o = obstacle_from_msg(m, layer.cfg.topic)
                 if not m.header.stamp.is_zero() and (msg.header.stamp - m.header.stamp).to_sec() > layer.cfg.max_unseen:
                     continue  # a coasting track: a prediction, not a measurement
-                gx, gy = transform_points(np.array([[o.x, o.y]]), pose)[0]
-                obs.append(MovingObstacle(gx, gy, o.theta + pose[2], c * o.vx - s * o.vy, s * o.vx + c * o.vy,
-                                          o.length, o.width, o.id))
+                obs.append(o.transformed(pose))
             with self.lock:
                 layer.set_obstacles(obs, msg.header.stamp.to_sec())
         except INPUT_ERRORS as exc:

@@ -16,7 +16,7 @@ from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid, Odometry
 
 from npfield_ros1.costmap import CostmapError, CostmapTopicPair
-from npfield_ros1.geometry import MovingObstacle, ObstacleSet, transform_points
+from npfield_ros1.geometry import ObstacleSet, transform_points
 from npfield_ros1.maps import MapError
 from npfield_ros1.msg import DynamicObstacleArray
 from npfield_ros1.ros.conversions import grid_from_msg, obstacle_from_msg, pose_from_transform
@@ -214,12 +214,6 @@ class NavigationInputs:
                 snap.warnings.append("tracked obstacles dropped, no transform %s <- %s: %s" % (
                     self.cfg.global_frame, frame, exc))
                 return
-            c, s = math.cos(pose[2]), math.sin(pose[2])
-            out = []
-            for o in obs:
-                gx, gy = transform_points(np.array([[o.x, o.y]]), pose)[0]
-                out.append(MovingObstacle(gx, gy, o.theta + pose[2], c * o.vx - s * o.vy, s * o.vx + c * o.vy,
-                                          o.length, o.width, o.id, o.unseen))
-            obs = out
+            obs = [o.transformed(pose) for o in obs]
         snap.obstacles = ObstacleSet(list(obs))
         snap.newest_stamp = max(snap.newest_stamp, stamp)

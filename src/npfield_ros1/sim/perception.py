@@ -60,6 +60,5 @@ class TrackerPerception:
     def observe(self, t: float, pose) -> ObstacleSet:
         self.tick(t, pose)
         age = t - self.t_scan
-        return ObstacleSet([MovingObstacle(tr.x + tr.vx * age, tr.y + tr.vy * age, tr.heading, tr.vx, tr.vy,
-                                           tr.length, tr.width, tr.id, tr.unseen + age if tr.unseen > 0 else 0.0)
-                            for tr in self.tracks])
+        return ObstacleSet([MovingObstacle(tr.x, tr.y, tr.heading, tr.vx, tr.vy, tr.length, tr.width, tr.id,
+                                           tr.unseen).moved_on(age) for tr in self.tracks])

@@ -115,7 +115,7 @@ def test_query_jacobian_equals_autograd(variant, legacy):
     m = build_model(variant, from_dict(REG[variant][1], over))
     with torch.no_grad():  # the speed inputs' weights start at zero: give them values to differentiate
         for name, p in m.named_parameters():
-            if "speed" in name:
+            if "speed" in name or "pot" in name:
                 p.normal_(0.0, 0.5)
     grid = torch.zeros(2, 50, 50, dtype=torch.int8)
     grid[:, 10:20, 5:8] = 100
@@ -144,10 +144,10 @@ def test_query_stage_is_the_diagonal(variant, speed):
     from npfield_ros1.models import VARIANTS as REG
 
     torch.manual_seed(1)
-    m = build_model(variant, from_dict(REG[variant][1], dict(TINY[variant], speed_input=speed)))
+    m = build_model(variant, from_dict(REG[variant][1], dict(TINY[variant], speed_input=speed, speed_potentials=speed)))
     with torch.no_grad():
         for name, p in m.named_parameters():
-            if "speed" in name:
+            if "speed" in name or "pot" in name:
                 p.normal_(0.0, 0.5)
     grid = torch.zeros(3, 50, 50, dtype=torch.int8)
     grid[:, 10:20, 5:8] = 100

@@ -41,14 +41,15 @@ def test_grown_checkpoint_is_the_old_model_at_every_speed_and_trained_weights_ke
     """A checkpoint from before the speed input loads as that architecture (speed ignored);
     grown into the speed-aware one (zero new weights) it predicts the same at any speed,
     and whatever the new weights, the same at the reference speed 0.3 m/s."""
-    old = _model(variant, speed_input=False)
+    old = _model(variant, speed_input=False, speed_potentials=False)
     path = tmp_path / "old.pt"
     save_checkpoint(path, old, {"train_config": {"steps": 5}, "metrics": {"validation": {"step": 5}}})
     blob = read_checkpoint(path)
-    del blob["config"]["speed_input"]  # as written before the field existed
+    for key in ("speed_input", "speed_potentials", "walker"):  # as written before the fields existed
+        del blob["config"][key]
     torch.save(blob, path)
     loaded, _ = load_model(path)
-    assert loaded.cfg.speed_input is False
+    assert loaded.cfg.speed_input is False and loaded.cfg.speed_potentials is False
     new = _model(variant)
     hist = _init_from(new, str(path), variant, log=lambda *a: None)
     assert hist and hist[0]["steps"] == [None, 5]  # the old checkpoint's history, rebuilt
@@ -61,7 +62,7 @@ def test_grown_checkpoint_is_the_old_model_at_every_speed_and_trained_weights_ke
             got = new.query(enc, poses, torch.tensor([[1.5, 2.0, 0.4, v]]))
             torch.testing.assert_close(got, ref, rtol=0, atol=1e-6)
         for name, p in new.named_parameters():
-            if "speed" in name:
+            if "speed" in name or "pot" in name:
                 p.normal_(0.0, 0.5)
         at_ref = new.query(enc, poses, torch.tensor([[1.5, 2.0, 0.4, 0.3]]))
         fast = new.query(enc, poses, torch.tensor([[1.5, 2.0, 0.4, 1.4]]))
@@ -73,7 +74,7 @@ def test_inference_passes_the_speed_and_defaults_to_the_training_speed():
     npf = NeuralPotential(_model("dynamic_mlp"), threads=1)
     with torch.no_grad():
         for name, p in npf.model.named_parameters():
-            if "speed" in name:
+            if "speed" in name or "pot" in name:
                 p.normal_(0.0, 0.5)
     grid = np.zeros((50, 50), np.int8)
     poses = np.array([[2.5, 2.5, 0.0], [3.5, 2.0, 1.0]])
@@ -93,9 +94,12 @@ def _shipped(variant):
     return NeuralPotential.load(path, threads=1)
 
 
-# dynamic_mlp_speed: the speed-aware DynamicMLP, kept beside the shipped weights until it
-# is measured in closed loop.
-@pytest.mark.parametrize("variant", ["dynamic_mlp", "dynamic_mlp_speed", "gpt"])
+# *_speed: the speed-aware DynamicMLP and GPT (speed inputs and walker potential offsets),
+# shipped beside the defaults (README, accuracy: the defaults stay the pre-speed weights).
+SHIPPED_DYNAMIC = ["dynamic_mlp", "dynamic_mlp_speed", "gpt", "gpt_speed"]
+
+
+@pytest.mark.parametrize("variant", SHIPPED_DYNAMIC)
 def test_shipped_weights_agree_with_the_pre_speed_weights_at_0p3(variant):
     """Same queries (walkers at 0.3 m/s, poses near their tracks) as the weights shipped
     before the speed input: mean difference within the accuracy target (0.03)."""
@@ -107,7 +111,7 @@ def test_shipped_weights_agree_with_the_pre_speed_weights_at_0p3(variant):
     assert diff.mean() <= 0.03, diff.mean()
 
 
-@pytest.mark.parametrize("variant", ["dynamic_mlp", "dynamic_mlp_speed", "gpt"])
+@pytest.mark.parametrize("variant", SHIPPED_DYNAMIC)
 def test_shipped_weights_at_speed_0_predict_a_standing_obstacle(variant):
     """At 0 m/s the reference potential is the same at every step; the shipped weights'
     predictions near the walker change over the horizon by no more than the accuracy
@@ -137,7 +141,7 @@ def test_static_mlp_at_speed_0_is_the_same_at_every_step():
     np.testing.assert_allclose(y, np.repeat(y[:, :1], y.shape[1], 1), atol=1e-6)
 
 
-@pytest.mark.parametrize("variant", ["static_mlp", "dynamic_mlp", "gpt"])
+@pytest.mark.parametrize("variant", ["static_mlp"] + SHIPPED_DYNAMIC)
 def test_each_shipped_checkpoint_runs_one_mpc_step(variant):
     from npfield_ros1.geometry import MovingObstacle, ObstacleSet
     from npfield_ros1.maps import GridMap

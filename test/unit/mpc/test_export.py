@@ -43,7 +43,8 @@ def test_export_matches_torch_values_and_gradients():
 
 @pytest.mark.parametrize("legacy", [False, True])
 def test_export_matches_torch_for_both_architectures(legacy):
-    """Footprint probes with the distance channel, and the single-probe form without it."""
+    """Footprint probes with the distance channel and the walker's potential offsets, and
+    the single-probe form without them."""
     import torch
     from npfield_ros1.config import from_dict
     from npfield_ros1.models import DynamicMLPConfig, build_model
@@ -52,10 +53,11 @@ def test_export_matches_torch_for_both_architectures(legacy):
     if legacy:
         enc.update(sdf_input=False, probe_x=[0.0], probe_y=[0.0])
     torch.manual_seed(1)
-    model = build_model("dynamic_mlp", from_dict(DynamicMLPConfig, {"encoder": enc, "hidden": 32, "head_hidden": 8}))
+    model = build_model("dynamic_mlp", from_dict(DynamicMLPConfig, {"encoder": enc, "hidden": 32, "head_hidden": 8,
+                                                                      "speed_potentials": not legacy}))
     with torch.no_grad():  # the speed inputs' weights start at zero: give them values to export
         for name, p in model.named_parameters():
-            if "speed" in name:
+            if "speed" in name or "pot" in name:
                 p.normal_(0.0, 0.5)
     _check_export(model)
 
