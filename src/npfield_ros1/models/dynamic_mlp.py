@@ -203,21 +203,28 @@ class DynamicMLP(PotentialModel):
         v, t = sequential_dual(rest, v, t)
         return v, t, off
 
-    def _potential_args(self, poses, obstacle):
+    def _potential_args(self, poses, obstacle, stage):
         c = self.cfg
-        return poses, obstacle, self.probe_mat, self._times, c.speed_ref, c.walker, c.encoder.resolution, self.window
+        times = self._times
+        if stage:  # pose k at step k only: times (H, 1, 1) broadcast against the poses, one step each
+            times = poses.new_tensor(times)[:, None, None]
+        return poses, obstacle, self.probe_mat, times, c.speed_ref, c.walker, c.encoder.resolution, self.window
 
-    def _potentials(self, poses, obstacle):
-        """The walker's potential offsets (B, Q, H, 2) (:func:`speed_potentials`) or None."""
+    def _potentials(self, poses, obstacle, stage=False):
+        """The walker's potential offsets (B, Q, H, 2) (:func:`speed_potentials`), with
+        ``stage`` those of pose k at step k (B, H, 2); or None."""
         if not self.cfg.speed_potentials:
             return None
-        return speed_potentials(*self._potential_args(poses, obstacle))[0]
+        pot = speed_potentials(*self._potential_args(poses, obstacle, stage))[0]
+        return pot[:, :, 0] if stage else pot
 
-    def _potentials_dual(self, poses, obstacle):
-        """:meth:`_potentials` as a dual: (B, Q, H, 2), (B, Q, 3, H, 2), or None."""
+    def _potentials_dual(self, poses, obstacle, stage=False):
+        """:meth:`_potentials` as a dual: (B, Q, H, 2), (B, Q, 3, H, 2) [stage: (B, H, 2),
+        (B, H, 3, 2)], or None."""
         if not self.cfg.speed_potentials:
             return None
-        return speed_potentials_dual(*self._potential_args(poses, obstacle))
+        val, tan = speed_potentials_dual(*self._potential_args(poses, obstacle, stage))
+        return (val[:, :, 0], tan[:, :, :, 0]) if stage else (val, tan)
 
     def query(self, enc, poses, obstacle):
         """poses (B, Q, 3), obstacle (B, 3|4) state at k = 0 (x, y, heading[, speed]) ->
@@ -233,19 +240,15 @@ class DynamicMLP(PotentialModel):
     def query_stage(self, enc, poses, obstacle):
         """poses (B, H, 3), pose k at step k -> (B, H): the diagonal of :meth:`query`."""
         h, off = self._trunk(enc, poses, obstacle)
-        pot = self._potentials(poses, obstacle)  # (B, H, H, 2): row k's step k is the diagonal
         return torch.sigmoid(self.heads.diagonal(h, None if off is None else torch.diagonal(off, dim1=1, dim2=2),
-                                                 None if pot is None else torch.diagonal(pot, dim1=1, dim2=2).transpose(1, 2)))
+                                                 self._potentials(poses, obstacle, stage=True)))
 
     def query_stage_jacobian(self, enc, poses, obstacle):
         """:meth:`query_stage` and its Jacobian: (B, H), (B, H, 3)."""
         v, t, off = self._trunk_dual(enc, poses, obstacle)
         if off is not None:  # step k's offset of pose k: (B, H) and its tangent (B, H, 3)
             off = (torch.diagonal(off[0], dim1=1, dim2=2), torch.diagonal(off[1], dim1=1, dim2=3).transpose(1, 2))
-        pot = self._potentials_dual(poses, obstacle)
-        if pot is not None:  # step k's potential offsets of pose k: (B, H, 2) and (B, H, 3, 2)
-            pot = (torch.diagonal(pot[0], dim1=1, dim2=2).transpose(1, 2),
-                   torch.diagonal(pot[1], dim1=1, dim2=3).permute(0, 3, 1, 2))
+        pot = self._potentials_dual(poses, obstacle, stage=True)  # step k's of pose k: (B, H, 2), (B, H, 3, 2)
         y, ty = self.heads.diagonal_dual(v, t, extra=off, pot=pot)  # (B, H), (B, H, 3) logits
         y, jac = sigmoid_dual(y[..., None], ty[..., None])  # as one output per row: (B, H, 1), (B, H, 1, 3)
         return y[..., 0], jac[..., 0, :]

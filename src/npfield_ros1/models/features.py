@@ -100,7 +100,8 @@ def walker_distances(points: torch.Tensor, obstacle: torch.Tensor, times, speed:
     The part in the window is the box cut along its heading where its centre line leaves
     the window: a walker leaves it front or back first, and a fast one leaves it within
     the horizon (the error this cut removes is most of a speed-blind model's error there).
-    points (B, Q, K, 2) sub-map frame; obstacle (B, 3|4) at t = 0; speed (..., B, 1, 1, 1) m/s.
+    points (B, Q, K, 2) sub-map frame; obstacle (B, 3|4) at t = 0; speed (..., B, 1, 1, 1) m/s;
+    ``times`` (T,) [s], or (Q, 1, 1) for one time per query (T = 1: an MPC stage's pose k at step k).
     """
     t = torch.as_tensor(times, dtype=points.dtype, device=points.device)  # (T,)
     th = obstacle[:, 2]
