@@ -362,7 +362,15 @@ class TestNavigation(unittest.TestCase):
         start, far = PoseStamped(), PoseStamped()
         far.header.frame_id = "map"
         far.pose.position.x, far.pose.position.y, far.pose.orientation.w = 3.0, 2.0, 1.0
+        # The Cartographer interface's map grows as the robot's laser sweeps the hall: just
+        # after start-up the cell can still be unknown, which the planner rightly treats as
+        # an obstacle. Ask again until the map has it (the malformed input above can take
+        # well under a second).
+        deadline = time.time() + 15.0
         plan = make_plan(start, far, 0.0).plan
+        while len(plan.poses) <= 1 and time.time() < deadline:
+            time.sleep(0.5)
+            plan = make_plan(start, far, 0.0).plan
         self.assertGreater(len(plan.poses), 1)
         self.assertAlmostEqual(plan.poses[-1].pose.position.x, 3.0, places=3)
         rospy.ServiceProxy("/move_base/clear_costmaps", Empty)()
