@@ -80,13 +80,13 @@ class ParallelHeads(nn.Module):
             z = z + torch.einsum("...hf,hfd->...hd", pot, self.w_pot)
         return z
 
-    def _out(self, h, w2, pot):  # (..., H, hidden) -> (..., H) logits
-        y = (h * w2).sum(-1) + self.b2
+    def _out(self, h, pot):  # (..., H, hidden) -> (..., H) logits
+        y = (h * self.w2).sum(-1) + self.b2
         return y if pot is None else y + (pot * self.out_pot).sum(-1)
 
     def forward(self, x, extra=None, pot=None):  # (..., n_in) [, (..., H), (..., H, 2)] -> (..., H)
         h = torch.nn.functional.gelu(self._pre(x, extra, pot))  # (..., H, hidden)
-        return self._out(h, self.w2, pot)
+        return self._out(h, pot)
 
     def dual(self, v, t, extra=None, pot=None):
         """(B, Q, n_in), (B, Q, 3, n_in) [, duals (B, Q, H) and (B, Q, H, 2)] -> (B, Q, H), (B, Q, 3, H)."""
@@ -101,7 +101,7 @@ class ParallelHeads(nn.Module):
         ty = (th * self.w2).sum(-1)
         if pot is not None:
             ty = ty + (pot[1] * self.out_pot).sum(-1)
-        return self._out(h, self.w2, None if pot is None else pot[0]), ty
+        return self._out(h, None if pot is None else pot[0]), ty
 
     # Stage evaluation (an MPC stage reads pose k at step k only): row k of the input goes
     # through head k alone, 1/H of the work of every head on every row.
@@ -115,7 +115,7 @@ class ParallelHeads(nn.Module):
 
     def diagonal(self, x, extra=None, pot=None):  # (B, H, n_in) [, (B, H), (B, H, 2)] -> (B, H)
         h = torch.nn.functional.gelu(self._pre_diagonal(x, extra, pot))
-        return self._out(h, self.w2, pot)
+        return self._out(h, pot)
 
     def diagonal_dual(self, v, t, extra=None, pot=None):
         """(B, H, n_in), (B, H, 3, n_in) [, duals (B, H), (B, H, 3) and (B, H, 2), (B, H, 3, 2)] -> (B, H), (B, H, 3)."""
@@ -129,7 +129,7 @@ class ParallelHeads(nn.Module):
         ty = (th * self.w2[:, None, :]).sum(-1)
         if pot is not None:
             ty = ty + (pot[1] * self.out_pot[:, None, :]).sum(-1)
-        return self._out(h, self.w2, None if pot is None else pot[0]), ty
+        return self._out(h, None if pot is None else pot[0]), ty
 
 
 class DynamicMLP(PotentialModel):

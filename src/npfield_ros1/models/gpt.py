@@ -173,13 +173,15 @@ class GPT(PotentialModel):
             feats += [torch.sin(v * math.pi * 2 ** k), torch.cos(v * math.pi * 2 ** k)]
         return torch.cat(feats, -1)
 
+    def _potential_args(self, poses, obstacle):
+        c = self.cfg
+        return poses, obstacle, self.probe_mat, self._times, c.speed_ref, c.walker, c.encoder.resolution, self.window
+
     def _potentials(self, poses, obstacle):
         """The walker's potential offsets (B, Q, H, 2) (:func:`speed_potentials`) or None."""
         if not self.cfg.speed_potentials:
             return None
-        c = self.cfg
-        return speed_potentials(poses, obstacle, self.probe_mat, self._times, c.speed_ref, c.walker, c.encoder.resolution,
-                                self.window)[0]
+        return speed_potentials(*self._potential_args(poses, obstacle))[0]
 
     def _sequence(self, enc, poses, obstacle, pot=None):
         """poses (B, Q, 3), obstacle (B, 3|4) at k = 0 [, potential offsets (B, Q, H, 2)] ->
@@ -292,9 +294,7 @@ class GPT(PotentialModel):
         qv, qt = self.queries[None, None].expand(b, q, n_q, d), x.new_zeros(b, q, 3, n_q, d)
         pot = None
         if self.cfg.speed_potentials:
-            c = self.cfg
-            pot = speed_potentials_dual(poses, obstacle, self.probe_mat, self._times, c.speed_ref, c.walker,
-                                        c.encoder.resolution, self.window)  # (B, Q, H, 2), (B, Q, 3, H, 2)
+            pot = speed_potentials_dual(*self._potential_args(poses, obstacle))  # (B, Q, H, 2), (B, Q, 3, H, 2)
             qv, qt = qv + self.query_pot(pot[0]), pot[1] @ self.query_pot.weight.T
         hv = torch.cat([torch.stack([tv for tv, _ in tokens], 2), qv], 2) + self.pos  # (B, Q, T, d)
         ht = torch.cat([torch.stack([tt for _, tt in tokens], 3), qt], 3)  # (B, Q, 3, T, d)

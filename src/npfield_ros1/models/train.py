@@ -148,9 +148,11 @@ def train(variant: str, data_dir, out, cfg: TrainConfig, model_overrides=None, d
     for name, p in model.named_parameters():
         if any(name.startswith(f) for f in cfg.freeze):
             p.requires_grad_(False)
-    free = [(n, p) for n, p in model.named_parameters() if p.requires_grad]
-    fast = [p for n, p in free if any(n.startswith(b) for b in cfg.boosted)]
-    groups = [{"params": [p for n, p in free if not any(n.startswith(b) for b in cfg.boosted)], "scale": 1.0}]
+    normal, fast = [], []
+    for name, p in model.named_parameters():
+        if p.requires_grad:
+            (fast if any(name.startswith(b) for b in cfg.boosted) else normal).append(p)
+    groups = [{"params": normal, "scale": 1.0}]
     if fast:  # a group of its own (the same on resume: the prefixes are in the config)
         groups.append({"params": fast, "scale": cfg.boost})
     opt = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
